@@ -1,0 +1,61 @@
+//! The `irispath` command line: parses arguments, calls the libraries, reports progress.
+//! Exit codes: 0 success, 1 failure, 2 bad arguments, 3 finished but data was lost
+//! (`--salvage`), 4 verification found problems.
+
+mod commands;
+mod exit;
+mod text;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "irispath", version, about = "Raw robot recordings to published, verifiable datasets")]
+struct Cli {
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Report topics, types, counts, times, rates and roles of one recording (several paths are one run).
+    Inspect(commands::inspect::Args),
+    /// Print decoded messages of a topic, one JSON object a line.
+    Cat(commands::cat::Args),
+    /// Write a deterministic synthetic Copernicus run and its ground truth.
+    Synth(commands::synth::Args),
+    /// Synthesise a run and push it through every stage that exists.
+    Demo(commands::demo::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_env("IRISPATH_LOG").unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global() {
+            eprintln!("error: --threads: {e}");
+            return ExitCode::from(exit::USAGE);
+        }
+    }
+    let result = match cli.command {
+        Command::Inspect(a) => commands::inspect::run(a),
+        Command::Cat(a) => commands::cat::run(a),
+        Command::Synth(a) => commands::synth::run(a),
+        Command::Demo(a) => commands::demo::run(a),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(exit::FAILURE)
+        }
+    }
+}

@@ -1,0 +1,3 @@
+nav_msgs/GetMapActionGoal action_goal
+nav_msgs/GetMapActionResult action_result
+nav_msgs/GetMapActionFeedback action_feedback

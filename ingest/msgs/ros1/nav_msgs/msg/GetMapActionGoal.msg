@@ -1,0 +1,3 @@
+std_msgs/Header header
+actionlib_msgs/GoalID goal_id
+nav_msgs/GetMapGoal goal

@@ -1,0 +1,3 @@
+std_msgs/Header header
+time time_ref
+string source

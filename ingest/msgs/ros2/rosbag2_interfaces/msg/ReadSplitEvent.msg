@@ -1,0 +1,3 @@
+string closed_file
+string opened_file
+string node_name
