@@ -3,14 +3,20 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 fn collect(dir: &Path, out: &mut Vec<(String, String)>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     let mut entries: Vec<_> = entries.filter_map(Result::ok).map(|e| e.path()).collect();
     entries.sort();
     for path in entries {
         if path.is_dir() {
             collect(&path, out);
         } else if path.extension().is_some_and(|e| e == "msg") {
-            let rel = path.strip_prefix("msgs").unwrap_or(&path).to_string_lossy().replace('\\', "/");
+            let rel = path
+                .strip_prefix("msgs")
+                .unwrap_or(&path)
+                .to_string_lossy()
+                .replace('\\', "/");
             let abs = std::fs::canonicalize(&path).unwrap_or(path.clone());
             out.push((rel, abs.to_string_lossy().into_owned()));
         }

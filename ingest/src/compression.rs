@@ -34,20 +34,29 @@ impl Codec {
 pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8>, String> {
     let limit = size.unwrap_or(MAX_DECOMPRESSED);
     if limit > MAX_DECOMPRESSED {
-        return Err(format!("an uncompressed size below {MAX_DECOMPRESSED} bytes, found {limit}"));
+        return Err(format!(
+            "an uncompressed size below {MAX_DECOMPRESSED} bytes, found {limit}"
+        ));
     }
     // Start from a modest guess; growth follows what actually decompresses.
-    let guess = (data.len() as u64).saturating_mul(4).min(limit).min(64 << 20) as usize;
+    let guess = (data.len() as u64)
+        .saturating_mul(4)
+        .min(limit)
+        .min(64 << 20) as usize;
     let mut out = Vec::with_capacity(guess);
     let read = |r: &mut dyn Read, out: &mut Vec<u8>| -> Result<(), String> {
-        r.take(limit + 1).read_to_end(out).map(|_| ()).map_err(|e| format!("valid {} data ({e})", codec.name()))
+        r.take(limit + 1)
+            .read_to_end(out)
+            .map(|_| ())
+            .map_err(|e| format!("valid {} data ({e})", codec.name()))
     };
     match codec {
         Codec::None => out.extend_from_slice(data),
         Codec::Bz2 => read(&mut bzip2::read::BzDecoder::new(data), &mut out)?,
         Codec::Lz4 => read(&mut lz4_flex::frame::FrameDecoder::new(data), &mut out)?,
         Codec::Zstd => {
-            let mut dec = zstd::stream::read::Decoder::with_buffer(data).map_err(|e| format!("valid zstd data ({e})"))?;
+            let mut dec = zstd::stream::read::Decoder::with_buffer(data)
+                .map_err(|e| format!("valid zstd data ({e})"))?;
             read(&mut dec, &mut out)?
         }
     }
@@ -57,7 +66,11 @@ pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8
                 "{} data that expands to {size} bytes, found {}{}",
                 codec.name(),
                 out.len().min(limit as usize),
-                if out.len() as u64 > size { " or more" } else { "" }
+                if out.len() as u64 > size {
+                    " or more"
+                } else {
+                    ""
+                }
             ));
         }
     }
@@ -92,10 +105,15 @@ mod tests {
 
     #[test]
     fn roundtrip_and_size_checks() {
-        let data: Vec<u8> = (0..10_000u32).flat_map(|i| (i % 251).to_le_bytes()).collect();
+        let data: Vec<u8> = (0..10_000u32)
+            .flat_map(|i| (i % 251).to_le_bytes())
+            .collect();
         for codec in [Codec::None, Codec::Bz2, Codec::Lz4, Codec::Zstd] {
             let packed = compress(codec, &data).expect("compresses");
-            assert_eq!(decompress(codec, &packed, Some(data.len() as u64)).expect("ok"), data);
+            assert_eq!(
+                decompress(codec, &packed, Some(data.len() as u64)).expect("ok"),
+                data
+            );
             let err = decompress(codec, &packed, Some(10)).expect_err("too big");
             assert!(err.contains("expands to 10 bytes"), "{codec:?}: {err}");
             if codec != Codec::None {
@@ -103,7 +121,10 @@ mod tests {
                 let mid = bad.len() / 2;
                 bad[mid] ^= 0xff;
                 bad.truncate(bad.len() - 3);
-                assert!(decompress(codec, &bad, Some(data.len() as u64)).is_err(), "{codec:?}");
+                assert!(
+                    decompress(codec, &bad, Some(data.len() as u64)).is_err(),
+                    "{codec:?}"
+                );
             }
         }
         assert!(decompress(Codec::Zstd, b"x", Some(MAX_DECOMPRESSED + 1)).is_err());

@@ -15,7 +15,11 @@ use std::sync::Arc;
 /// decompressed buffer.
 #[derive(Clone, Debug)]
 pub enum SharedBytes {
-    Mapped { map: Arc<Mmap>, start: usize, len: usize },
+    Mapped {
+        map: Arc<Mmap>,
+        start: usize,
+        len: usize,
+    },
     Owned(Arc<Vec<u8>>),
 }
 

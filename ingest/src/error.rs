@@ -24,7 +24,9 @@ impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Place::Byte(b) => write!(f, "byte {b}"),
-            Place::InChunk { chunk, offset } => write!(f, "chunk at byte {chunk}, byte {offset} of its data"),
+            Place::InChunk { chunk, offset } => {
+                write!(f, "chunk at byte {chunk}, byte {offset} of its data")
+            }
             Place::Row { table, id } => write!(f, "{table} row {id}"),
             Place::Line(l) => write!(f, "line {l}"),
             Place::File => write!(f, "file"),
@@ -44,19 +46,38 @@ fn topic_suffix(topic: &Option<String>) -> String {
 pub enum IngestError {
     /// The operating system refused.
     #[error("{path}: {source}")]
-    Io { path: PathBuf, #[source] source: std::io::Error },
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     /// The bytes are not what the format requires.
     #[error("{path}: {place}{}: expected {what}", topic_suffix(.topic))]
-    Corrupt { path: PathBuf, place: Place, topic: Option<String>, what: String },
+    Corrupt {
+        path: PathBuf,
+        place: Place,
+        topic: Option<String>,
+        what: String,
+    },
     /// A message does not decode against its definition.
     #[error("{path}: {place} (topic {topic}): {source}")]
-    Decode { path: PathBuf, place: Place, topic: String, #[source] source: DecodeError },
+    Decode {
+        path: PathBuf,
+        place: Place,
+        topic: String,
+        #[source]
+        source: DecodeError,
+    },
     /// A valid file using something this reader does not handle.
     #[error("{path}: unsupported: {what}")]
     Unsupported { path: PathBuf, what: String },
     /// The sqlite3 layer failed.
     #[error("{path}: sqlite3: {source}")]
-    Sqlite { path: PathBuf, #[source] source: rusqlite::Error },
+    Sqlite {
+        path: PathBuf,
+        #[source]
+        source: rusqlite::Error,
+    },
     /// Bad arguments (no such topic, nothing to read).
     #[error("{0}")]
     Usage(String),
@@ -64,11 +85,23 @@ pub enum IngestError {
 
 impl IngestError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> IngestError {
-        IngestError::Io { path: path.into(), source }
+        IngestError::Io {
+            path: path.into(),
+            source,
+        }
     }
 
-    pub(crate) fn corrupt(path: impl Into<PathBuf>, place: Place, what: impl Into<String>) -> IngestError {
-        IngestError::Corrupt { path: path.into(), place, topic: None, what: what.into() }
+    pub(crate) fn corrupt(
+        path: impl Into<PathBuf>,
+        place: Place,
+        what: impl Into<String>,
+    ) -> IngestError {
+        IngestError::Corrupt {
+            path: path.into(),
+            place,
+            topic: None,
+            what: what.into(),
+        }
     }
 
     /// Attaches the topic a structural problem concerns.

@@ -129,7 +129,10 @@ pub fn inspect(rec: &Recording, verify: bool) -> Result<InspectReport> {
             let Some(ci) = v.conn_index else {
                 s.errors += 1;
                 if s.samples.len() < ERRORS_KEPT {
-                    s.samples.push(format!("{}: a record of connection {} that the file never declares", v.place, v.record.conn));
+                    s.samples.push(format!(
+                        "{}: a record of connection {} that the file never declares",
+                        v.place, v.record.conn
+                    ));
                 }
                 return;
             };
@@ -139,7 +142,9 @@ pub fn inspect(rec: &Recording, verify: bool) -> Result<InspectReport> {
             } else {
                 match &c.schema {
                     Err(e) => Some(e.clone()),
-                    Ok(schema) => decode(schema, v.data, c.info.encoding).err().map(|e| format!("{}: {e}", v.place)),
+                    Ok(schema) => decode(schema, v.data, c.info.encoding)
+                        .err()
+                        .map(|e| format!("{}: {e}", v.place)),
                 }
             };
             if let Some(p) = problem {

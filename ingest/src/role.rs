@@ -71,7 +71,9 @@ impl SensorRole {
             "tf2_msgs/TFMessage" | "tf/tfMessage" => SensorRole::Tf,
             "sensor_msgs/CameraInfo" => SensorRole::CameraInfo,
             "sensor_msgs/Image" | "sensor_msgs/CompressedImage" => {
-                if has(&["thermal", "lwir", "flir", "hadron", "/ir/", "_ir", "ir_", "infrared"]) {
+                if has(&[
+                    "thermal", "lwir", "flir", "hadron", "/ir/", "_ir", "ir_", "infrared",
+                ]) {
                     SensorRole::Ir
                 } else if has(&["rgb", "color", "colour", "blackfly", "camera", "image"]) {
                     SensorRole::Rgb
@@ -126,17 +128,50 @@ mod tests {
 
     #[test]
     fn copernicus_topics() {
-        assert_eq!(guess("/camera/rgb/image_raw", "sensor_msgs/msg/Image"), Some(SensorRole::Rgb));
-        assert_eq!(guess("/thermal/image_raw", "sensor_msgs/Image"), Some(SensorRole::Ir));
-        assert_eq!(guess("/velodyne_points", "sensor_msgs/msg/PointCloud2"), Some(SensorRole::Velodyne));
-        assert_eq!(guess("/livox/lidar", "livox_ros_driver2/msg/CustomMsg"), Some(SensorRole::Mid360));
-        assert_eq!(guess("/livox/hap/points", "sensor_msgs/msg/PointCloud2"), Some(SensorRole::Hap));
-        assert_eq!(guess("/Odometry", "nav_msgs/msg/Odometry"), Some(SensorRole::Fastlio2));
-        assert_eq!(guess("/lio_sam/mapping/odometry", "nav_msgs/msg/Odometry"), Some(SensorRole::Liosam));
-        assert_eq!(guess("/wheel/odometry", "nav_msgs/msg/Odometry"), Some(SensorRole::Wheel));
-        assert_eq!(guess("/gnss/fix", "sensor_msgs/msg/NavSatFix"), Some(SensorRole::Gnss));
-        assert_eq!(guess("/tf_static", "tf2_msgs/msg/TFMessage"), Some(SensorRole::Tf));
-        assert_eq!(guess("/thermal/camera_info", "sensor_msgs/msg/CameraInfo"), Some(SensorRole::CameraInfo));
+        assert_eq!(
+            guess("/camera/rgb/image_raw", "sensor_msgs/msg/Image"),
+            Some(SensorRole::Rgb)
+        );
+        assert_eq!(
+            guess("/thermal/image_raw", "sensor_msgs/Image"),
+            Some(SensorRole::Ir)
+        );
+        assert_eq!(
+            guess("/velodyne_points", "sensor_msgs/msg/PointCloud2"),
+            Some(SensorRole::Velodyne)
+        );
+        assert_eq!(
+            guess("/livox/lidar", "livox_ros_driver2/msg/CustomMsg"),
+            Some(SensorRole::Mid360)
+        );
+        assert_eq!(
+            guess("/livox/hap/points", "sensor_msgs/msg/PointCloud2"),
+            Some(SensorRole::Hap)
+        );
+        assert_eq!(
+            guess("/Odometry", "nav_msgs/msg/Odometry"),
+            Some(SensorRole::Fastlio2)
+        );
+        assert_eq!(
+            guess("/lio_sam/mapping/odometry", "nav_msgs/msg/Odometry"),
+            Some(SensorRole::Liosam)
+        );
+        assert_eq!(
+            guess("/wheel/odometry", "nav_msgs/msg/Odometry"),
+            Some(SensorRole::Wheel)
+        );
+        assert_eq!(
+            guess("/gnss/fix", "sensor_msgs/msg/NavSatFix"),
+            Some(SensorRole::Gnss)
+        );
+        assert_eq!(
+            guess("/tf_static", "tf2_msgs/msg/TFMessage"),
+            Some(SensorRole::Tf)
+        );
+        assert_eq!(
+            guess("/thermal/camera_info", "sensor_msgs/msg/CameraInfo"),
+            Some(SensorRole::CameraInfo)
+        );
         assert_eq!(guess("/chatter", "std_msgs/msg/String"), None);
     }
 }

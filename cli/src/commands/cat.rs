@@ -27,10 +27,18 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     for t in &args.topic {
         let conns = rec.topic_connections(t);
         if conns.is_empty() {
-            let mut known: Vec<&str> = rec.connections().iter().map(|c| c.info.topic.as_str()).collect();
+            let mut known: Vec<&str> = rec
+                .connections()
+                .iter()
+                .map(|c| c.info.topic.as_str())
+                .collect();
             known.sort();
             known.dedup();
-            return Err(IngestError::Usage(format!("no topic `{t}` in the recording (topics: {})", known.join(", "))).into());
+            return Err(IngestError::Usage(format!(
+                "no topic `{t}` in the recording (topics: {})",
+                known.join(", ")
+            ))
+            .into());
         }
         wanted.extend(conns);
     }
@@ -44,13 +52,20 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         }
         let m = m?;
         let c = m.connection;
-        let schema = c.schema.as_ref().map_err(|e| anyhow::anyhow!("{}: topic {}: {e}", rec.files()[c.file].path().display(), c.info.topic))?;
-        let value = decode(schema, &m.data, c.info.encoding).map_err(|source| IngestError::Decode {
-            path: rec.files()[c.file].path().to_path_buf(),
-            place: m.place.clone(),
-            topic: c.info.topic.clone(),
-            source,
+        let schema = c.schema.as_ref().map_err(|e| {
+            anyhow::anyhow!(
+                "{}: topic {}: {e}",
+                rec.files()[c.file].path().display(),
+                c.info.topic
+            )
         })?;
+        let value =
+            decode(schema, &m.data, c.info.encoding).map_err(|source| IngestError::Decode {
+                path: rec.files()[c.file].path().to_path_buf(),
+                place: m.place.clone(),
+                topic: c.info.topic.clone(),
+                source,
+            })?;
         let line = message_json(schema, &value, m.log_time_ns)?;
         if writeln!(out, "{line}").is_err() {
             // A closed pipe (`| head`) ends the output quietly.

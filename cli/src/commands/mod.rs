@@ -25,7 +25,10 @@ pub struct ReadArgs {
 impl ReadArgs {
     /// Opens the recording these arguments name.
     pub fn open(&self) -> anyhow::Result<Recording> {
-        let opts = OpenOptions { salvage: self.salvage, msg_paths: self.msg_paths.clone() };
+        let opts = OpenOptions {
+            salvage: self.salvage,
+            msg_paths: self.msg_paths.clone(),
+        };
         Ok(Recording::open(&self.paths, &opts)?)
     }
 }

@@ -18,7 +18,10 @@ pub struct ChunkContents {
 
 /// Walks `data` record by record. On damage, returns what was read before it, and the error.
 pub fn walk(data: &[u8]) -> (ChunkContents, Option<(usize, String, Option<u32>)>) {
-    let mut contents = ChunkContents { messages: Vec::new(), connections: Vec::new() };
+    let mut contents = ChunkContents {
+        messages: Vec::new(),
+        connections: Vec::new(),
+    };
     let mut at = 0usize;
     while at < data.len() {
         let rec = match parse_record(data, at) {

@@ -18,7 +18,10 @@ pub struct Fields<'a> {
 impl<'a> Fields<'a> {
     /// Raw value of a field.
     pub fn get(&self, name: &str) -> Option<&'a [u8]> {
-        self.items.iter().find(|(k, _)| *k == name.as_bytes()).map(|(_, v)| *v)
+        self.items
+            .iter()
+            .find(|(k, _)| *k == name.as_bytes())
+            .map(|(_, v)| *v)
     }
 
     /// The opcode (`op` field).
@@ -28,35 +31,50 @@ impl<'a> Fields<'a> {
 
     /// A little-endian u32 field.
     pub fn u32(&self, name: &str) -> Result<u32, String> {
-        let v = self.get(name).ok_or_else(|| format!("a `{name}` header field"))?;
-        let arr: [u8; 4] = v.try_into().map_err(|_| format!("4 bytes in field `{name}`, found {}", v.len()))?;
+        let v = self
+            .get(name)
+            .ok_or_else(|| format!("a `{name}` header field"))?;
+        let arr: [u8; 4] = v
+            .try_into()
+            .map_err(|_| format!("4 bytes in field `{name}`, found {}", v.len()))?;
         Ok(u32::from_le_bytes(arr))
     }
 
     /// A little-endian u64 field.
     pub fn u64(&self, name: &str) -> Result<u64, String> {
-        let v = self.get(name).ok_or_else(|| format!("a `{name}` header field"))?;
-        let arr: [u8; 8] = v.try_into().map_err(|_| format!("8 bytes in field `{name}`, found {}", v.len()))?;
+        let v = self
+            .get(name)
+            .ok_or_else(|| format!("a `{name}` header field"))?;
+        let arr: [u8; 8] = v
+            .try_into()
+            .map_err(|_| format!("8 bytes in field `{name}`, found {}", v.len()))?;
         Ok(u64::from_le_bytes(arr))
     }
 
     /// A ROS time field (u32 sec, u32 nsec) in nanoseconds.
     pub fn time(&self, name: &str) -> Result<u64, String> {
-        let v = self.get(name).ok_or_else(|| format!("a `{name}` header field"))?;
+        let v = self
+            .get(name)
+            .ok_or_else(|| format!("a `{name}` header field"))?;
         time_ns(v).ok_or_else(|| format!("8 bytes in time field `{name}`, found {}", v.len()))
     }
 
     /// A text field.
     pub fn str(&self, name: &str) -> Result<String, String> {
-        let v = self.get(name).ok_or_else(|| format!("a `{name}` header field"))?;
+        let v = self
+            .get(name)
+            .ok_or_else(|| format!("a `{name}` header field"))?;
         Ok(String::from_utf8_lossy(v).into_owned())
     }
 
     /// Every field as text (for connection headers).
     pub fn all_text(&self) -> impl Iterator<Item = (String, String)> + '_ {
-        self.items
-            .iter()
-            .map(|(k, v)| (String::from_utf8_lossy(k).into_owned(), String::from_utf8_lossy(v).into_owned()))
+        self.items.iter().map(|(k, v)| {
+            (
+                String::from_utf8_lossy(k).into_owned(),
+                String::from_utf8_lossy(v).into_owned(),
+            )
+        })
     }
 }
 
@@ -78,13 +96,26 @@ pub fn parse_fields(block: &[u8]) -> Result<Fields<'_>, (usize, String)> {
     let mut items = Vec::new();
     let mut at = 0usize;
     while at < block.len() {
-        let len = read_u32(block, at).ok_or_else(|| (at, "a 4-byte header field length".to_string()))? as usize;
+        let len = read_u32(block, at)
+            .ok_or_else(|| (at, "a 4-byte header field length".to_string()))?
+            as usize;
         let start = at + 4;
         let field = start
             .checked_add(len)
             .and_then(|end| block.get(start..end))
-            .ok_or_else(|| (at, format!("a header field of {len} bytes, {} left in the header", block.len() - start)))?;
-        let eq = field.iter().position(|&b| b == b'=').ok_or_else(|| (at, "`name=value` in a header field".to_string()))?;
+            .ok_or_else(|| {
+                (
+                    at,
+                    format!(
+                        "a header field of {len} bytes, {} left in the header",
+                        block.len() - start
+                    ),
+                )
+            })?;
+        let eq = field
+            .iter()
+            .position(|&b| b == b'=')
+            .ok_or_else(|| (at, "`name=value` in a header field".to_string()))?;
         items.push((&field[..eq], &field[eq + 1..]));
         at = start + len;
     }
@@ -95,21 +126,53 @@ pub fn parse_fields(block: &[u8]) -> Result<Fields<'_>, (usize, String)> {
 /// was expected.
 pub fn parse_record(buf: &[u8], at: usize) -> Result<Record<'_>, (usize, String)> {
     let left = buf.len().saturating_sub(at);
-    let header_len = read_u32(buf, at).ok_or_else(|| (at, format!("a 4-byte record header length, {left} bytes left")))? as usize;
+    let header_len = read_u32(buf, at).ok_or_else(|| {
+        (
+            at,
+            format!("a 4-byte record header length, {left} bytes left"),
+        )
+    })? as usize;
     let hstart = at + 4;
     let hend = hstart
         .checked_add(header_len)
         .filter(|&e| e <= buf.len())
-        .ok_or_else(|| (at, format!("a record header of {header_len} bytes, {} left", buf.len() - hstart)))?;
+        .ok_or_else(|| {
+            (
+                at,
+                format!(
+                    "a record header of {header_len} bytes, {} left",
+                    buf.len() - hstart
+                ),
+            )
+        })?;
     let fields = parse_fields(&buf[hstart..hend]).map_err(|(o, w)| (hstart + o, w))?;
-    let data_len = read_u32(buf, hend)
-        .ok_or_else(|| (hend, format!("a 4-byte record data length, {} bytes left", buf.len() - hend)))? as usize;
+    let data_len = read_u32(buf, hend).ok_or_else(|| {
+        (
+            hend,
+            format!(
+                "a 4-byte record data length, {} bytes left",
+                buf.len() - hend
+            ),
+        )
+    })? as usize;
     let dstart = hend + 4;
     let dend = dstart
         .checked_add(data_len)
         .filter(|&e| e <= buf.len())
-        .ok_or_else(|| (hend, format!("record data of {data_len} bytes, {} left", buf.len() - dstart)))?;
-    Ok(Record { fields, data: &buf[dstart..dend], end: dend })
+        .ok_or_else(|| {
+            (
+                hend,
+                format!(
+                    "record data of {data_len} bytes, {} left",
+                    buf.len() - dstart
+                ),
+            )
+        })?;
+    Ok(Record {
+        fields,
+        data: &buf[dstart..dend],
+        end: dend,
+    })
 }
 
 /// Writes a record with the given header fields and data.
@@ -133,7 +196,11 @@ mod tests {
     #[test]
     fn record_roundtrip_and_bounds() {
         let mut buf = Vec::new();
-        write_record(&mut buf, &[("op", &[2]), ("conn", &7u32.to_le_bytes())], b"payload");
+        write_record(
+            &mut buf,
+            &[("op", &[2]), ("conn", &7u32.to_le_bytes())],
+            b"payload",
+        );
         let r = parse_record(&buf, 0).expect("parses");
         assert_eq!(r.fields.op(), Some(2));
         assert_eq!(r.fields.u32("conn"), Ok(7));

@@ -7,7 +7,7 @@ mod reader;
 mod writer;
 
 pub use reader::Bag1Reader;
-
+pub use writer::{Bag1Compression, Bag1Writer, DEFAULT_CHUNK_BYTES};
 
 /// The first line of every version 2.0 bag.
 pub const MAGIC: &[u8] = b"#ROSBAG V2.0\n";

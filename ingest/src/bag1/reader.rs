@@ -7,7 +7,9 @@ use super::header::{parse_record, Fields};
 use super::{op, MAGIC};
 use crate::codec::Encoding;
 use crate::compression::{decompress, Codec};
-use crate::container::{map_file, ConnectionInfo, Container, FileSummary, SharedBytes, UnitData, UnitInfo};
+use crate::container::{
+    map_file, ConnectionInfo, Container, FileSummary, SharedBytes, UnitData, UnitInfo,
+};
 use crate::error::{IngestError, Place, Result};
 use crate::msgdef::{DefinitionFormat, Dialect, TypeName};
 use crate::recording::Loss;
@@ -51,31 +53,58 @@ impl Bag1Reader {
         let buf: &[u8] = &reader.map.clone();
         if !buf.starts_with(MAGIC) {
             if buf.starts_with(b"#ROSBAG V") {
-                let line: String = buf.iter().take(16).take_while(|&&b| b != b'\n').map(|&b| b as char).collect();
-                return Err(IngestError::Unsupported { path: path.into(), what: format!("bag version `{line}` (only V2.0 is read)") });
+                let line: String = buf
+                    .iter()
+                    .take(16)
+                    .take_while(|&&b| b != b'\n')
+                    .map(|&b| b as char)
+                    .collect();
+                return Err(IngestError::Unsupported {
+                    path: path.into(),
+                    what: format!("bag version `{line}` (only V2.0 is read)"),
+                });
             }
             return Err(reader.corrupt(0, "the ROS1 bag version line `#ROSBAG V2.0`"));
         }
-        let header = parse_record(buf, MAGIC.len()).map_err(|(o, w)| reader.corrupt(o as u64, w))?;
+        let header =
+            parse_record(buf, MAGIC.len()).map_err(|(o, w)| reader.corrupt(o as u64, w))?;
         if header.fields.op() != Some(op::BAG_HEADER) {
             return Err(reader.corrupt(MAGIC.len() as u64, "the bag header record (op 0x03)"));
         }
-        let field = |name: &str| header.fields.u64(name).map_err(|w| reader.corrupt(MAGIC.len() as u64, w));
+        let field = |name: &str| {
+            header
+                .fields
+                .u64(name)
+                .map_err(|w| reader.corrupt(MAGIC.len() as u64, w))
+        };
         let index_pos = field("index_pos")?;
-        let conn_count = header.fields.u32("conn_count").map_err(|w| reader.corrupt(MAGIC.len() as u64, w))?;
-        let chunk_count = header.fields.u32("chunk_count").map_err(|w| reader.corrupt(MAGIC.len() as u64, w))?;
+        let conn_count = header
+            .fields
+            .u32("conn_count")
+            .map_err(|w| reader.corrupt(MAGIC.len() as u64, w))?;
+        let chunk_count = header
+            .fields
+            .u32("chunk_count")
+            .map_err(|w| reader.corrupt(MAGIC.len() as u64, w))?;
         let data_start = header.end;
         let indexed = if index_pos == 0 {
-            reader.notes.push("no index (the recording was not closed): indexed by scanning".into());
+            reader
+                .notes
+                .push("no index (the recording was not closed): indexed by scanning".into());
             false
         } else if index_pos as usize > buf.len() || index_pos < data_start as u64 {
-            reader.notes.push(format!("index position {index_pos} outside the file ({} bytes): indexed by scanning", buf.len()));
+            reader.notes.push(format!(
+                "index position {index_pos} outside the file ({} bytes): indexed by scanning",
+                buf.len()
+            ));
             false
         } else {
             match reader.read_index(buf, index_pos as usize, conn_count, chunk_count) {
                 Ok(()) => true,
                 Err(e) => {
-                    reader.notes.push(format!("index damaged ({e}): indexed by scanning"));
+                    reader
+                        .notes
+                        .push(format!("index damaged ({e}): indexed by scanning"));
                     reader.connections.clear();
                     reader.units.clear();
                     false
@@ -99,10 +128,19 @@ impl Bag1Reader {
     }
 
     fn topic_of(&self, conn: u32) -> Option<&str> {
-        self.connections.iter().find(|c| c.id == conn).map(|c| c.topic.as_str())
+        self.connections
+            .iter()
+            .find(|c| c.id == conn)
+            .map(|c| c.topic.as_str())
     }
 
-    fn read_index(&mut self, buf: &[u8], mut at: usize, conn_count: u32, chunk_count: u32) -> Result<()> {
+    fn read_index(
+        &mut self,
+        buf: &[u8],
+        mut at: usize,
+        conn_count: u32,
+        chunk_count: u32,
+    ) -> Result<()> {
         for _ in 0..conn_count {
             let rec = parse_record(buf, at).map_err(|(o, w)| self.corrupt(o as u64, w))?;
             if rec.fields.op() != Some(op::CONNECTION) {
@@ -124,7 +162,14 @@ impl Bag1Reader {
             let end_ns = f.time("end_time").map_err(bad)?;
             let n = f.u32("count").map_err(bad)? as usize;
             if rec.data.len() != n * 8 {
-                return Err(self.corrupt(at as u64, format!("{} bytes of chunk info data for {n} connections, found {}", n * 8, rec.data.len())));
+                return Err(self.corrupt(
+                    at as u64,
+                    format!(
+                        "{} bytes of chunk info data for {n} connections, found {}",
+                        n * 8,
+                        rec.data.len()
+                    ),
+                ));
             }
             let mut total = 0u64;
             let mut conns = Vec::with_capacity(n);
@@ -133,9 +178,18 @@ impl Bag1Reader {
                 total += u64::from(u32::from_le_bytes([pair[4], pair[5], pair[6], pair[7]]));
             }
             if pos as usize >= buf.len() {
-                return Err(self.corrupt(at as u64, format!("a chunk position inside the file, found {pos}")));
+                return Err(self.corrupt(
+                    at as u64,
+                    format!("a chunk position inside the file, found {pos}"),
+                ));
             }
-            self.units.push(UnitInfo { start_ns, end_ns, offset: pos, count: Some(total), connections: conns });
+            self.units.push(UnitInfo {
+                start_ns,
+                end_ns,
+                offset: pos,
+                count: Some(total),
+                connections: conns,
+            });
             at = rec.end;
         }
         // Chunks are located by the index; make sure each one parses as a chunk record header.
@@ -148,13 +202,14 @@ impl Bag1Reader {
 
     fn connection(&self, fields: &Fields<'_>, data: &[u8], at: usize) -> Result<ConnectionInfo> {
         let id = fields.u32("conn").map_err(|w| self.corrupt(at as u64, w))?;
-        let header = super::header::parse_fields(data).map_err(|(o, w)| self.corrupt((at + o) as u64, w))?;
+        let header =
+            super::header::parse_fields(data).map_err(|(o, w)| self.corrupt((at + o) as u64, w))?;
         let mut text: Vec<(String, String)> = header.all_text().collect();
-        // The record header names the topic too; the connection header may omit it.
-        if !text.iter().any(|(k, _)| k == "topic") {
-            if let Ok(topic) = fields.str("topic") {
-                text.push(("topic".into(), topic));
-            }
+        // The record header's topic is the one rosbag reports (the connection header may
+        // spell it differently, e.g. with a leading slash, or omit it).
+        if let Ok(topic) = fields.str("topic") {
+            text.retain(|(k, _)| k != "topic");
+            text.push(("topic".into(), topic));
         }
         self.connection_from_text(id, text, at)
     }
@@ -164,15 +219,31 @@ impl Bag1Reader {
         if rec.fields.op() != Some(op::CHUNK) {
             return Err(self.corrupt(pos as u64, "a chunk record (op 0x05)"));
         }
-        let comp = rec.fields.str("compression").map_err(|w| self.corrupt(pos as u64, w))?;
+        let comp = rec
+            .fields
+            .str("compression")
+            .map_err(|w| self.corrupt(pos as u64, w))?;
         let codec = match comp.as_str() {
             "none" => Codec::None,
             "bz2" => Codec::Bz2,
             "lz4" => Codec::Lz4,
-            other => return Err(IngestError::Unsupported { path: self.path.clone(), what: format!("chunk compression `{other}` at byte {pos}") }),
+            other => {
+                return Err(IngestError::Unsupported {
+                    path: self.path.clone(),
+                    what: format!("chunk compression `{other}` at byte {pos}"),
+                })
+            }
         };
-        let size = rec.fields.u32("size").map_err(|w| self.corrupt(pos as u64, w))? as u64;
-        Ok(ChunkHead { codec, size, data_start: rec.end - rec.data.len(), data_len: rec.data.len() })
+        let size = rec
+            .fields
+            .u32("size")
+            .map_err(|w| self.corrupt(pos as u64, w))? as u64;
+        Ok(ChunkHead {
+            codec,
+            size,
+            data_start: rec.end - rec.data.len(),
+            data_len: rec.data.len(),
+        })
     }
 
     fn chunk_contents(&self, pos: usize) -> Result<(SharedBytes, ChunkContents)> {
@@ -182,19 +253,39 @@ impl Bag1Reader {
         let bytes = match head.codec {
             Codec::None => {
                 if raw.len() as u64 != head.size {
-                    return Err(self.corrupt(pos as u64, format!("an uncompressed chunk of {} bytes, found {}", head.size, raw.len())));
+                    return Err(self.corrupt(
+                        pos as u64,
+                        format!(
+                            "an uncompressed chunk of {} bytes, found {}",
+                            head.size,
+                            raw.len()
+                        ),
+                    ));
                 }
-                SharedBytes::Mapped { map: self.map.clone(), start: head.data_start, len: head.data_len }
+                SharedBytes::Mapped {
+                    map: self.map.clone(),
+                    start: head.data_start,
+                    len: head.data_len,
+                }
             }
             codec => {
-                let out = decompress(codec, raw, Some(head.size)).map_err(|w| self.corrupt(pos as u64, w))?;
+                let out = decompress(codec, raw, Some(head.size))
+                    .map_err(|w| self.corrupt(pos as u64, w))?;
                 SharedBytes::Owned(Arc::new(out))
             }
         };
         let (contents, err) = walk(&bytes);
         if let Some((offset, what, conn)) = err {
             let topic = conn.and_then(|c| self.topic_of(c)).map(str::to_string);
-            return Err(IngestError::Corrupt { path: self.path.clone(), place: Place::InChunk { chunk: pos as u64, offset: offset as u64 }, topic, what });
+            return Err(IngestError::Corrupt {
+                path: self.path.clone(),
+                place: Place::InChunk {
+                    chunk: pos as u64,
+                    offset: offset as u64,
+                },
+                topic,
+                what,
+            });
         }
         Ok((bytes, contents))
     }
@@ -209,7 +300,12 @@ impl Bag1Reader {
                 Err((o, w)) => {
                     let what = format!("{w} (the file ends inside a record: truncated?)");
                     if salvage {
-                        self.losses.push(Loss { path: self.path.clone(), place: Place::Byte(o as u64), what, records: None });
+                        self.losses.push(Loss {
+                            path: self.path.clone(),
+                            place: Place::Byte(o as u64),
+                            what,
+                            records: None,
+                        });
                         break;
                     }
                     return Err(self.corrupt(o as u64, what));
@@ -244,7 +340,12 @@ impl Bag1Reader {
                         }
                     }
                     Err(e) if salvage => {
-                        self.losses.push(Loss { path: self.path.clone(), place: Place::Byte(at as u64), what: e.to_string(), records: None });
+                        self.losses.push(Loss {
+                            path: self.path.clone(),
+                            place: Place::Byte(at as u64),
+                            what: e.to_string(),
+                            records: None,
+                        });
                     }
                     Err(e) => return Err(e),
                 },
@@ -254,9 +355,16 @@ impl Bag1Reader {
                 }
                 Some(op::INDEX_DATA) | Some(op::CHUNK_INFO) => {}
                 Some(other) => {
-                    let what = format!("a chunk, connection, index or chunk info record, found op {other:#04x}");
+                    let what = format!(
+                        "a chunk, connection, index or chunk info record, found op {other:#04x}"
+                    );
                     if salvage {
-                        self.losses.push(Loss { path: self.path.clone(), place: Place::Byte(at as u64), what, records: None });
+                        self.losses.push(Loss {
+                            path: self.path.clone(),
+                            place: Place::Byte(at as u64),
+                            what,
+                            records: None,
+                        });
                     } else {
                         return Err(self.corrupt(at as u64, what));
                     }
@@ -269,14 +377,40 @@ impl Bag1Reader {
         Ok(())
     }
 
-    fn connection_from_text(&self, id: u32, fields: Vec<(String, String)>, at: usize) -> Result<ConnectionInfo> {
+    fn connection_from_text(
+        &self,
+        id: u32,
+        fields: Vec<(String, String)>,
+        at: usize,
+    ) -> Result<ConnectionInfo> {
         let mut extra: BTreeMap<String, String> = fields.into_iter().collect();
-        let topic = extra.remove("topic").ok_or_else(|| self.corrupt(at as u64, "a `topic` field in a connection header"))?;
-        let type_text = extra.remove("type").ok_or_else(|| self.corrupt(at as u64, format!("a `type` field in the connection header of {topic}")))?;
-        let type_name = TypeName::parse(&type_text)
-            .ok_or_else(|| self.corrupt(at as u64, format!("a message type `pkg/Name` for {topic}, found `{type_text}`")))?;
-        let definition = extra.remove("message_definition").map(|t| (t, DefinitionFormat::Msg));
-        Ok(ConnectionInfo { id, topic, type_name, encoding: Encoding::Ros1, dialect: Dialect::Ros1, definition, extra })
+        let topic = extra
+            .remove("topic")
+            .ok_or_else(|| self.corrupt(at as u64, "a `topic` field in a connection header"))?;
+        let type_text = extra.remove("type").ok_or_else(|| {
+            self.corrupt(
+                at as u64,
+                format!("a `type` field in the connection header of {topic}"),
+            )
+        })?;
+        let type_name = TypeName::parse(&type_text).ok_or_else(|| {
+            self.corrupt(
+                at as u64,
+                format!("a message type `pkg/Name` for {topic}, found `{type_text}`"),
+            )
+        })?;
+        let definition = extra
+            .remove("message_definition")
+            .map(|t| (t, DefinitionFormat::Msg));
+        Ok(ConnectionInfo {
+            id,
+            topic,
+            type_name,
+            encoding: Encoding::Ros1,
+            dialect: Dialect::Ros1,
+            definition,
+            extra,
+        })
     }
 }
 
@@ -289,7 +423,11 @@ impl Container for Bag1Reader {
         FileSummary {
             path: self.path.display().to_string(),
             format: "ros1".into(),
-            compression: if self.codecs.is_empty() { "none".into() } else { self.codecs.iter().copied().collect::<Vec<_>>().join("+") },
+            compression: if self.codecs.is_empty() {
+                "none".into()
+            } else {
+                self.codecs.iter().copied().collect::<Vec<_>>().join("+")
+            },
             bytes: self.map.len() as u64,
             notes: self.notes.clone(),
         }
@@ -304,16 +442,30 @@ impl Container for Bag1Reader {
     }
 
     fn load_unit(&self, unit: usize) -> Result<UnitData> {
-        let pos = self.units.get(unit).map(|u| u.offset as usize).ok_or_else(|| IngestError::Usage(format!("no unit {unit}")))?;
+        let pos = self
+            .units
+            .get(unit)
+            .map(|u| u.offset as usize)
+            .ok_or_else(|| IngestError::Usage(format!("no unit {unit}")))?;
         let (bytes, contents) = self.chunk_contents(pos).map_err(|e| {
-            let topic = self.units[unit].connections.iter().filter_map(|&c| self.topic_of(c)).collect::<Vec<_>>();
+            let topic = self.units[unit]
+                .connections
+                .iter()
+                .filter_map(|&c| self.topic_of(c))
+                .collect::<Vec<_>>();
             let joined = topic.join(", ");
             e.with_topic((!joined.is_empty()).then_some(joined.as_str()))
         })?;
-        Ok(UnitData { bytes, records: contents.messages })
+        Ok(UnitData {
+            bytes,
+            records: contents.messages,
+        })
     }
 
     fn place_of(&self, unit: usize, record_place: u64) -> Place {
-        Place::InChunk { chunk: self.units.get(unit).map(|u| u.offset).unwrap_or(0), offset: record_place }
+        Place::InChunk {
+            chunk: self.units.get(unit).map(|u| u.offset).unwrap_or(0),
+            offset: record_place,
+        }
     }
 }

@@ -32,7 +32,11 @@ macro_rules! read_num {
             let bytes = self.take(N)?;
             let mut arr = [0u8; N];
             arr.copy_from_slice(bytes);
-            Ok(if self.big_endian() { <$t>::from_be_bytes(arr) } else { <$t>::from_le_bytes(arr) })
+            Ok(if self.big_endian() {
+                <$t>::from_be_bytes(arr)
+            } else {
+                <$t>::from_le_bytes(arr)
+            })
         }
     };
 }
@@ -40,7 +44,12 @@ macro_rules! read_num {
 impl<'a> Cursor<'a> {
     /// A cursor at `pos` of `buf`; `shift` makes CDR alignment relative to the origin.
     pub fn new(buf: &'a [u8], pos: usize, shift: usize, wire: Wire) -> Cursor<'a> {
-        Cursor { buf, pos, shift, wire }
+        Cursor {
+            buf,
+            pos,
+            shift,
+            wire,
+        }
     }
 
     /// The wire rules.
@@ -51,7 +60,13 @@ impl<'a> Cursor<'a> {
     /// Whether multi-byte values are big-endian.
     #[inline]
     pub fn big_endian(&self) -> bool {
-        matches!(self.wire, Wire::Cdr { big_endian: true, .. })
+        matches!(
+            self.wire,
+            Wire::Cdr {
+                big_endian: true,
+                ..
+            }
+        )
     }
 
     /// Offset in the payload.
@@ -97,9 +112,16 @@ impl<'a> Cursor<'a> {
     /// Takes `n` raw bytes.
     #[inline]
     pub fn take(&mut self, n: usize) -> Result<&'a [u8], DecodeError> {
-        let end = self.pos.checked_add(n).filter(|&e| e <= self.buf.len()).ok_or_else(|| {
-            DecodeError::at(self.pos, format!("{n} more bytes, {} left", self.remaining()))
-        })?;
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|&e| e <= self.buf.len())
+            .ok_or_else(|| {
+                DecodeError::at(
+                    self.pos,
+                    format!("{n} more bytes, {} left", self.remaining()),
+                )
+            })?;
         let s = &self.buf[self.pos..end];
         self.pos = end;
         Ok(s)
@@ -131,7 +153,10 @@ impl<'a> Cursor<'a> {
         let at = self.pos;
         let n = self.len_prefix()?;
         if n > self.remaining() {
-            return Err(DecodeError::at(at, format!("a string of {n} bytes, {} left", self.remaining())));
+            return Err(DecodeError::at(
+                at,
+                format!("a string of {n} bytes, {} left", self.remaining()),
+            ));
         }
         let bytes = self.take(n)?;
         Ok(match self.wire {

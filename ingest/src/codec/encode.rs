@@ -38,7 +38,11 @@ impl Sink<'_> {
 }
 
 /// Serialises `value` (a struct of the schema's root type).
-pub fn encode(schema: &Schema, value: &Value<'_>, encoding: Encoding) -> Result<Vec<u8>, EncodeError> {
+pub fn encode(
+    schema: &Schema,
+    value: &Value<'_>,
+    encoding: Encoding,
+) -> Result<Vec<u8>, EncodeError> {
     let mut out = Vec::new();
     encode_into(schema, value, encoding, &mut out)?;
     Ok(out)
@@ -79,14 +83,24 @@ fn within(segment: &str, (path, what): Fail) -> Fail {
     (path, what)
 }
 
-fn put_struct(schema: &Schema, ty: usize, value: &Value<'_>, sink: &mut Sink<'_>) -> Result<(), Fail> {
+fn put_struct(
+    schema: &Schema,
+    ty: usize,
+    value: &Value<'_>,
+    sink: &mut Sink<'_>,
+) -> Result<(), Fail> {
     let t = &schema.types[ty];
     let fields = match value {
         Value::Struct(f) => f,
         other => return Err(fail(format!("a {} struct, found {other:?}", t.name))),
     };
     if fields.len() != t.fields.len() {
-        return Err(fail(format!("{} fields for {}, found {}", t.fields.len(), t.name, fields.len())));
+        return Err(fail(format!(
+            "{} fields for {}, found {}",
+            t.fields.len(),
+            t.name,
+            fields.len()
+        )));
     }
     for (f, v) in t.fields.iter().zip(fields) {
         put_field(schema, f, v, sink).map_err(|e| within(&f.name, e))?;
@@ -94,7 +108,12 @@ fn put_struct(schema: &Schema, ty: usize, value: &Value<'_>, sink: &mut Sink<'_>
     Ok(())
 }
 
-fn put_field(schema: &Schema, f: &CompiledField, v: &Value<'_>, sink: &mut Sink<'_>) -> Result<(), Fail> {
+fn put_field(
+    schema: &Schema,
+    f: &CompiledField,
+    v: &Value<'_>,
+    sink: &mut Sink<'_>,
+) -> Result<(), Fail> {
     if f.arity == Arity::Single {
         return put_one(schema, f.elem, v, sink);
     }
@@ -122,7 +141,11 @@ fn put_field(schema: &Schema, f: &CompiledField, v: &Value<'_>, sink: &mut Sink<
                 return Err(fail("an array of structs or strings, found primitives"));
             };
             if p.prim != want || p.big_endian {
-                return Err(fail(format!("little-endian {} elements, found {:?}", want.name(), p.prim)));
+                return Err(fail(format!(
+                    "little-endian {} elements, found {:?}",
+                    want.name(),
+                    p.prim
+                )));
             }
             if count > 0 {
                 sink.put(&p.bytes, want.align());
@@ -143,10 +166,15 @@ fn put_one(schema: &Schema, elem: Elem, v: &Value<'_>, sink: &mut Sink<'_>) -> R
     match elem {
         Elem::Struct(i) => put_struct(schema, i, v, sink),
         Elem::String(bound) => {
-            let s = v.as_str().ok_or_else(|| fail(format!("a string, found {v:?}")))?;
+            let s = v
+                .as_str()
+                .ok_or_else(|| fail(format!("a string, found {v:?}")))?;
             if let Some(b) = bound {
                 if s.len() > b as usize {
-                    return Err(fail(format!("a string of at most {b} bytes, found {}", s.len())));
+                    return Err(fail(format!(
+                        "a string of at most {b} bytes, found {}",
+                        s.len()
+                    )));
                 }
             }
             match sink.cdr_origin {
@@ -163,7 +191,9 @@ fn put_one(schema: &Schema, elem: Elem, v: &Value<'_>, sink: &mut Sink<'_>) -> R
             Ok(())
         }
         Elem::WString(_) => {
-            let s = v.as_str().ok_or_else(|| fail(format!("a string, found {v:?}")))?;
+            let s = v
+                .as_str()
+                .ok_or_else(|| fail(format!("a string, found {v:?}")))?;
             let units: Vec<u16> = s.encode_utf16().collect();
             sink.u32(len32(units.len())?);
             for u in units {

@@ -48,14 +48,25 @@ impl Serialize for Json<'_, '_, '_> {
                 let t = &self.schema.types[ty];
                 let mut m = s.serialize_map(Some(fields.len()))?;
                 for (f, v) in t.fields.iter().zip(fields) {
-                    m.serialize_entry(&f.name, &Json { schema: self.schema, elem: f.elem, value: v })?;
+                    m.serialize_entry(
+                        &f.name,
+                        &Json {
+                            schema: self.schema,
+                            elem: f.elem,
+                            value: v,
+                        },
+                    )?;
                 }
                 m.end()
             }
             Value::Array(items) => {
                 let mut q = s.serialize_seq(Some(items.len()))?;
                 for v in items {
-                    q.serialize_element(&Json { schema: self.schema, elem: self.elem, value: v })?;
+                    q.serialize_element(&Json {
+                        schema: self.schema,
+                        elem: self.elem,
+                        value: v,
+                    })?;
                 }
                 q.end()
             }
@@ -64,7 +75,11 @@ impl Serialize for Json<'_, '_, '_> {
                 let mut q = s.serialize_seq(Some(p.count))?;
                 for i in 0..p.count {
                     let v = p.get(self.schema, i).map_err(S::Error::custom)?;
-                    q.serialize_element(&Json { schema: self.schema, elem: Elem::Struct(p.ty), value: &v })?;
+                    q.serialize_element(&Json {
+                        schema: self.schema,
+                        elem: Elem::Struct(p.ty),
+                        value: &v,
+                    })?;
                 }
                 q.end()
             }
@@ -78,38 +93,73 @@ fn serialize_prims<S: Serializer>(p: &PrimSlice<'_>, s: S) -> Result<S::Ok, S::E
     }
     let mut q = s.serialize_seq(Some(p.count))?;
     for i in 0..p.count {
-        let v = p.get(i).ok_or_else(|| S::Error::custom("array element out of range"))?;
-        q.serialize_element(&Json { schema: &EMPTY, elem: Elem::Prim(p.prim), value: &v })?;
+        let v = p
+            .get(i)
+            .ok_or_else(|| S::Error::custom("array element out of range"))?;
+        q.serialize_element(&Json {
+            schema: &EMPTY,
+            elem: Elem::Prim(p.prim),
+            value: &v,
+        })?;
     }
     q.end()
 }
 
-static EMPTY: Schema = Schema { dialect: crate::msgdef::Dialect::Ros2, types: Vec::new() };
+static EMPTY: Schema = Schema {
+    dialect: crate::msgdef::Dialect::Ros2,
+    types: Vec::new(),
+};
 
 /// One message as a JSON object: its fields, then `log_time_ns` (the record time).
-pub fn message_json(schema: &Schema, value: &Value<'_>, log_time_ns: u64) -> Result<String, serde_json::Error> {
+pub fn message_json(
+    schema: &Schema,
+    value: &Value<'_>,
+    log_time_ns: u64,
+) -> Result<String, serde_json::Error> {
     struct Line<'s, 'v, 'a> {
         inner: Json<'s, 'v, 'a>,
         log_time_ns: u64,
     }
     impl Serialize for Line<'_, '_, '_> {
         fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            let (Value::Struct(fields), Elem::Struct(ty)) = (self.inner.value, self.inner.elem) else {
+            let (Value::Struct(fields), Elem::Struct(ty)) = (self.inner.value, self.inner.elem)
+            else {
                 return Err(S::Error::custom("a message struct"));
             };
             let t = &self.inner.schema.types[ty];
             let mut m = s.serialize_map(Some(fields.len() + 1))?;
             for (f, v) in t.fields.iter().zip(fields) {
-                m.serialize_entry(&f.name, &Json { schema: self.inner.schema, elem: f.elem, value: v })?;
+                m.serialize_entry(
+                    &f.name,
+                    &Json {
+                        schema: self.inner.schema,
+                        elem: f.elem,
+                        value: v,
+                    },
+                )?;
             }
             m.serialize_entry("log_time_ns", &self.log_time_ns)?;
             m.end()
         }
     }
-    serde_json::to_string(&Line { inner: Json { schema, elem: Elem::Struct(0), value }, log_time_ns })
+    serde_json::to_string(&Line {
+        inner: Json {
+            schema,
+            elem: Elem::Struct(0),
+            value,
+        },
+        log_time_ns,
+    })
 }
 
 /// Any value of the schema's root type as a JSON value.
-pub fn value_json(schema: &Schema, value: &Value<'_>) -> Result<serde_json::Value, serde_json::Error> {
-    serde_json::to_value(Json { schema, elem: Elem::Struct(0), value })
+pub fn value_json(
+    schema: &Schema,
+    value: &Value<'_>,
+) -> Result<serde_json::Value, serde_json::Error> {
+    serde_json::to_value(Json {
+        schema,
+        elem: Elem::Struct(0),
+        value,
+    })
 }

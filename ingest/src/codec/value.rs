@@ -21,9 +21,15 @@ pub enum Value<'a> {
     F32(f32),
     F64(f64),
     /// ROS1 `time`.
-    Time { sec: u32, nsec: u32 },
+    Time {
+        sec: u32,
+        nsec: u32,
+    },
     /// ROS1 `duration`.
-    Duration { sec: i32, nsec: i32 },
+    Duration {
+        sec: i32,
+        nsec: i32,
+    },
     String(Cow<'a, str>),
     Struct(Vec<Value<'a>>),
     Array(Vec<Value<'a>>),
@@ -66,7 +72,11 @@ macro_rules! prim_getter {
             const N: usize = std::mem::size_of::<$t>();
             let mut arr = [0u8; N];
             arr.copy_from_slice(&self.bytes[i * N..(i + 1) * N]);
-            Some(if self.big_endian { <$t>::from_be_bytes(arr) } else { <$t>::from_le_bytes(arr) })
+            Some(if self.big_endian {
+                <$t>::from_be_bytes(arr)
+            } else {
+                <$t>::from_le_bytes(arr)
+            })
         }
     };
 }
@@ -84,7 +94,12 @@ impl<'a> PrimSlice<'a> {
 
     /// Borrowed bytes as a uint8 array (for writers).
     pub fn from_u8s(values: &'a [u8]) -> PrimSlice<'a> {
-        PrimSlice { prim: Prim::U8, count: values.len(), bytes: Cow::Borrowed(values), big_endian: false }
+        PrimSlice {
+            prim: Prim::U8,
+            count: values.len(),
+            bytes: Cow::Borrowed(values),
+            big_endian: false,
+        }
     }
 
     prim_getter!(u16, u16, U16);
@@ -103,14 +118,19 @@ impl<'a> PrimSlice<'a> {
             &self.bytes[i * size..(i + 1) * size],
             0,
             0,
-            Wire::Cdr { big_endian: self.big_endian, max_align: 1 },
+            Wire::Cdr {
+                big_endian: self.big_endian,
+                max_align: 1,
+            },
         );
         read_prim(&mut c, self.prim).ok()
     }
 
     /// Every element widened to f64 (numeric primitives only).
     pub fn to_f64_vec(&self) -> Option<Vec<f64>> {
-        (0..self.count).map(|i| self.get(i).and_then(|v| v.as_f64())).collect()
+        (0..self.count)
+            .map(|i| self.get(i).and_then(|v| v.as_f64()))
+            .collect()
     }
 }
 
@@ -135,8 +155,14 @@ pub(crate) fn read_prim(c: &mut Cursor<'_>, p: Prim) -> Result<Value<'static>, D
         Prim::U64 => Value::U64(c.u64()?),
         Prim::F32 => Value::F32(c.f32()?),
         Prim::F64 => Value::F64(c.f64()?),
-        Prim::Time => Value::Time { sec: c.u32()?, nsec: c.u32()? },
-        Prim::Duration => Value::Duration { sec: c.i32()?, nsec: c.i32()? },
+        Prim::Time => Value::Time {
+            sec: c.u32()?,
+            nsec: c.u32()?,
+        },
+        Prim::Duration => Value::Duration {
+            sec: c.i32()?,
+            nsec: c.i32()?,
+        },
     })
 }
 

@@ -6,7 +6,7 @@ mod reader;
 mod writer;
 
 pub use reader::McapReader;
-
+pub use writer::{McapCompression, McapWriter};
 
 /// The MCAP magic at both ends of a file.
 pub const MAGIC: &[u8] = b"\x89MCAP0\r\n";

@@ -3,7 +3,9 @@
 use super::MAGIC;
 use crate::codec::Encoding;
 use crate::compression::{decompress, Codec};
-use crate::container::{map_file, ConnectionInfo, Container, FileSummary, RecordRef, SharedBytes, UnitData, UnitInfo};
+use crate::container::{
+    map_file, ConnectionInfo, Container, FileSummary, RecordRef, SharedBytes, UnitData, UnitInfo,
+};
 use crate::error::{IngestError, Place, Result};
 use crate::msgdef::{DefinitionFormat, Dialect, TypeName};
 use crate::recording::Loss;
@@ -46,7 +48,12 @@ struct Schema {
 
 /// One record framed at the top level or in a chunk: opcode and body range.
 fn frame(buf: &[u8], at: usize) -> std::result::Result<(u8, usize, usize), String> {
-    let head = buf.get(at..at + 9).ok_or_else(|| format!("a 9-byte record header (opcode, length), {} bytes left", buf.len() - at.min(buf.len())))?;
+    let head = buf.get(at..at + 9).ok_or_else(|| {
+        format!(
+            "a 9-byte record header (opcode, length), {} bytes left",
+            buf.len() - at.min(buf.len())
+        )
+    })?;
     let opcode = head[0];
     let mut len = [0u8; 8];
     len.copy_from_slice(&head[1..9]);
@@ -54,7 +61,9 @@ fn frame(buf: &[u8], at: usize) -> std::result::Result<(u8, usize, usize), Strin
     let start = at + 9;
     let left = (buf.len() - start) as u64;
     if len > left {
-        return Err(format!("a record (op {opcode:#04x}) of {len} bytes, {left} left"));
+        return Err(format!(
+            "a record (op {opcode:#04x}) of {len} bytes, {left} left"
+        ));
     }
     Ok((opcode, start, start + len as usize))
 }
@@ -101,7 +110,12 @@ impl McapReader {
                 Err(w) => {
                     let what = format!("{w} (the file ends inside a record: truncated?)");
                     if salvage {
-                        losses.push(Loss { path: r.path.clone(), place: Place::Byte(at as u64), what, records: None });
+                        losses.push(Loss {
+                            path: r.path.clone(),
+                            place: Place::Byte(at as u64),
+                            what,
+                            records: None,
+                        });
                         break;
                     }
                     return Err(r.corrupt(at as u64, what));
@@ -118,7 +132,9 @@ impl McapReader {
                     r.declare(opcode, body, at, &mut schemas, &mut channels)?;
                 }
                 op::MESSAGE => {
-                    let (ch, t) = message_header(body).ok_or_else(|| r.corrupt(at as u64, "a message record of at least 22 bytes"))?;
+                    let (ch, t) = message_header(body).ok_or_else(|| {
+                        r.corrupt(at as u64, "a message record of at least 22 bytes")
+                    })?;
                     top_level.push((at, ch, t));
                 }
                 op::CHUNK => {
@@ -126,7 +142,11 @@ impl McapReader {
                         Ok(Record::Chunk { header, .. }) => header,
                         Ok(_) | Err(_) => return Err(r.corrupt(at as u64, "a chunk record header")),
                     };
-                    r.codecs.insert(if header.compression.is_empty() { "none".into() } else { header.compression.clone() });
+                    r.codecs.insert(if header.compression.is_empty() {
+                        "none".into()
+                    } else {
+                        header.compression.clone()
+                    });
                     r.units.push(UnitInfo {
                         start_ns: header.message_start_time,
                         end_ns: header.message_end_time,
@@ -138,7 +158,9 @@ impl McapReader {
                 }
                 op::MESSAGE_INDEX => {
                     // Follows its chunk: names a channel with records in it, and how many.
-                    if let (Some(u), Ok(Record::MessageIndex(mi))) = (r.units.last_mut(), mcap::read::parse_record(opcode, body)) {
+                    if let (Some(u), Ok(Record::MessageIndex(mi))) =
+                        (r.units.last_mut(), mcap::read::parse_record(opcode, body))
+                    {
                         u.connections.push(u32::from(mi.channel_id));
                         *u.count.get_or_insert(0) += mi.records.len() as u64;
                     }
@@ -146,7 +168,8 @@ impl McapReader {
                 op::FOOTER => {
                     closed = buf[end..].starts_with(MAGIC);
                     if !closed {
-                        r.notes.push(format!("no closing magic after the footer at byte {at}"));
+                        r.notes
+                            .push(format!("no closing magic after the footer at byte {at}"));
                     }
                     break;
                 }
@@ -155,12 +178,17 @@ impl McapReader {
             at = end;
         }
         if !closed && losses.is_empty() {
-            r.notes.push("no footer (the file was not closed): indexed by walking its records".into());
+            r.notes
+                .push("no footer (the file was not closed): indexed by walking its records".into());
         }
         r.group_top_level(&top_level);
         // Channels declared only inside chunks (no summary): read the chunks to find them.
         let known: BTreeSet<u16> = channels.keys().copied().collect();
-        let needed = r.units.iter().flat_map(|u| u.connections.iter()).any(|&c| !known.contains(&(c as u16)));
+        let needed = r
+            .units
+            .iter()
+            .flat_map(|u| u.connections.iter())
+            .any(|&c| !known.contains(&(c as u16)));
         if (channels.is_empty() && !r.units.is_empty()) || needed {
             for ui in 0..r.units.len() {
                 if !matches!(r.kinds[ui], UnitKind::Chunk) {
@@ -172,12 +200,23 @@ impl McapReader {
                         let mut p = 0usize;
                         while let Ok((opcode, s, e)) = frame(&data, p) {
                             if opcode == op::SCHEMA || opcode == op::CHANNEL {
-                                r.declare(opcode, &data[s..e], offset, &mut schemas, &mut channels)?;
+                                r.declare(
+                                    opcode,
+                                    &data[s..e],
+                                    offset,
+                                    &mut schemas,
+                                    &mut channels,
+                                )?;
                             }
                             p = e;
                         }
                     }
-                    Err(e) if salvage => losses.push(Loss { path: r.path.clone(), place: Place::Byte(offset as u64), what: e.to_string(), records: None }),
+                    Err(e) if salvage => losses.push(Loss {
+                        path: r.path.clone(),
+                        place: Place::Byte(offset as u64),
+                        what: e.to_string(),
+                        records: None,
+                    }),
                     Err(e) => return Err(e),
                 }
             }
@@ -202,21 +241,43 @@ impl McapReader {
     ) -> Result<()> {
         match mcap::read::parse_record(opcode, body) {
             Ok(Record::Schema { header, data }) => {
-                schemas.entry(header.id).or_insert(Schema { name: header.name, encoding: header.encoding, data: data.into_owned() });
+                schemas.entry(header.id).or_insert(Schema {
+                    name: header.name,
+                    encoding: header.encoding,
+                    data: data.into_owned(),
+                });
             }
             Ok(Record::Channel(ch)) => {
                 channels.entry(ch.id).or_insert(ch);
             }
             Ok(_) => {}
-            Err(e) => return Err(self.corrupt(at as u64, format!("a valid {} record ({e})", if opcode == op::SCHEMA { "schema" } else { "channel" }))),
+            Err(e) => {
+                return Err(self.corrupt(
+                    at as u64,
+                    format!(
+                        "a valid {} record ({e})",
+                        if opcode == op::SCHEMA {
+                            "schema"
+                        } else {
+                            "channel"
+                        }
+                    ),
+                ))
+            }
         }
         Ok(())
     }
 
-    fn connection(&self, id: u16, ch: &mcap::records::Channel, schemas: &BTreeMap<u16, Schema>) -> Result<ConnectionInfo> {
+    fn connection(
+        &self,
+        id: u16,
+        ch: &mcap::records::Channel,
+        schemas: &BTreeMap<u16, Schema>,
+    ) -> Result<ConnectionInfo> {
         let schema = schemas.get(&ch.schema_id);
         let type_text = schema.map(|s| s.name.clone()).unwrap_or_default();
-        let type_name = TypeName::parse(&type_text).unwrap_or_else(|| TypeName::new("unknown", "Unknown"));
+        let type_name =
+            TypeName::parse(&type_text).unwrap_or_else(|| TypeName::new("unknown", "Unknown"));
         let (encoding, dialect) = match ch.message_encoding.as_str() {
             "ros1" => (Encoding::Ros1, Dialect::Ros1),
             _ => (Encoding::Cdr, Dialect::Ros2),
@@ -235,9 +296,20 @@ impl McapReader {
             extra.insert("schema_encoding".into(), s.encoding.clone());
         }
         if !matches!(ch.message_encoding.as_str(), "ros1" | "cdr") {
-            extra.insert("unsupported".into(), format!("message encoding `{}`", ch.message_encoding));
+            extra.insert(
+                "unsupported".into(),
+                format!("message encoding `{}`", ch.message_encoding),
+            );
         }
-        Ok(ConnectionInfo { id: u32::from(id), topic: ch.topic.clone(), type_name, encoding, dialect, definition, extra })
+        Ok(ConnectionInfo {
+            id: u32::from(id),
+            topic: ch.topic.clone(),
+            type_name,
+            encoding,
+            dialect,
+            definition,
+            extra,
+        })
     }
 
     fn group_top_level(&mut self, top_level: &[(usize, u16, u64)]) {
@@ -257,7 +329,8 @@ impl McapReader {
                     count: Some(group.len() as u64),
                     connections: conns.into_iter().collect(),
                 });
-                self.kinds.push(UnitKind::TopLevel(group.iter().map(|g| g.0).collect()));
+                self.kinds
+                    .push(UnitKind::TopLevel(group.iter().map(|g| g.0).collect()));
                 begin = i + 1;
                 bytes = 0;
             }
@@ -276,22 +349,47 @@ impl McapReader {
             "" | "none" => Codec::None,
             "zstd" => Codec::Zstd,
             "lz4" => Codec::Lz4,
-            other => return Err(IngestError::Unsupported { path: self.path.clone(), what: format!("chunk compression `{other}` at byte {offset}") }),
+            other => {
+                return Err(IngestError::Unsupported {
+                    path: self.path.clone(),
+                    what: format!("chunk compression `{other}` at byte {offset}"),
+                })
+            }
         };
         let bytes = match codec {
             Codec::None => {
                 let data_start = end - data.len();
                 if data.len() as u64 != header.uncompressed_size {
-                    return Err(self.corrupt(offset as u64, format!("an uncompressed chunk of {} bytes, found {}", header.uncompressed_size, data.len())));
+                    return Err(self.corrupt(
+                        offset as u64,
+                        format!(
+                            "an uncompressed chunk of {} bytes, found {}",
+                            header.uncompressed_size,
+                            data.len()
+                        ),
+                    ));
                 }
-                SharedBytes::Mapped { map: self.map.clone(), start: data_start, len: data.len() }
+                SharedBytes::Mapped {
+                    map: self.map.clone(),
+                    start: data_start,
+                    len: data.len(),
+                }
             }
-            c => SharedBytes::Owned(Arc::new(decompress(c, &data, Some(header.uncompressed_size)).map_err(|w| self.corrupt(offset as u64, w))?)),
+            c => SharedBytes::Owned(Arc::new(
+                decompress(c, &data, Some(header.uncompressed_size))
+                    .map_err(|w| self.corrupt(offset as u64, w))?,
+            )),
         };
         if header.uncompressed_crc != 0 {
             let crc = crc32fast::hash(&bytes);
             if crc != header.uncompressed_crc {
-                return Err(self.corrupt(offset as u64, format!("chunk CRC {:#010x}, computed {crc:#010x} (the chunk is damaged)", header.uncompressed_crc)));
+                return Err(self.corrupt(
+                    offset as u64,
+                    format!(
+                        "chunk CRC {:#010x}, computed {crc:#010x} (the chunk is damaged)",
+                        header.uncompressed_crc
+                    ),
+                ));
             }
         }
         Ok(bytes)
@@ -301,7 +399,12 @@ impl McapReader {
         let names: Vec<&str> = self.units[unit]
             .connections
             .iter()
-            .filter_map(|&c| self.connections.iter().find(|x| x.id == c).map(|x| x.topic.as_str()))
+            .filter_map(|&c| {
+                self.connections
+                    .iter()
+                    .find(|x| x.id == c)
+                    .map(|x| x.topic.as_str())
+            })
             .collect();
         (!names.is_empty()).then(|| names.join(", "))
     }
@@ -315,8 +418,16 @@ impl Container for McapReader {
     fn summary(&self) -> FileSummary {
         FileSummary {
             path: self.path.display().to_string(),
-            format: if self.ros2_storage { "ros2-mcap".into() } else { "mcap".into() },
-            compression: if self.codecs.is_empty() { "none".into() } else { self.codecs.iter().cloned().collect::<Vec<_>>().join("+") },
+            format: if self.ros2_storage {
+                "ros2-mcap".into()
+            } else {
+                "mcap".into()
+            },
+            compression: if self.codecs.is_empty() {
+                "none".into()
+            } else {
+                self.codecs.iter().cloned().collect::<Vec<_>>().join("+")
+            },
             bytes: self.map.len() as u64,
             notes: self.notes.clone(),
         }
@@ -331,28 +442,46 @@ impl Container for McapReader {
     }
 
     fn load_unit(&self, unit: usize) -> Result<UnitData> {
-        let info = self.units.get(unit).ok_or_else(|| IngestError::Usage(format!("no unit {unit}")))?;
+        let info = self
+            .units
+            .get(unit)
+            .ok_or_else(|| IngestError::Usage(format!("no unit {unit}")))?;
         match &self.kinds[unit] {
             UnitKind::Chunk => {
                 let offset = info.offset as usize;
-                let bytes = self.chunk_data(offset).map_err(|e| e.with_topic(self.topics_of(unit).as_deref()))?;
+                let bytes = self
+                    .chunk_data(offset)
+                    .map_err(|e| e.with_topic(self.topics_of(unit).as_deref()))?;
                 let mut records = Vec::new();
                 let mut p = 0usize;
                 while p < bytes.len() {
                     let (opcode, s, e) = frame(&bytes, p).map_err(|w| IngestError::Corrupt {
                         path: self.path.clone(),
-                        place: Place::InChunk { chunk: offset as u64, offset: p as u64 },
+                        place: Place::InChunk {
+                            chunk: offset as u64,
+                            offset: p as u64,
+                        },
                         topic: self.topics_of(unit),
                         what: w,
                     })?;
                     if opcode == op::MESSAGE {
-                        let (ch, t) = message_header(&bytes[s..e]).ok_or_else(|| IngestError::Corrupt {
-                            path: self.path.clone(),
-                            place: Place::InChunk { chunk: offset as u64, offset: p as u64 },
-                            topic: None,
-                            what: "a message record of at least 22 bytes".into(),
-                        })?;
-                        records.push(RecordRef { conn: u32::from(ch), log_time_ns: t, start: s + MESSAGE_HEADER_LEN, len: e - s - MESSAGE_HEADER_LEN, place: p as u64 });
+                        let (ch, t) =
+                            message_header(&bytes[s..e]).ok_or_else(|| IngestError::Corrupt {
+                                path: self.path.clone(),
+                                place: Place::InChunk {
+                                    chunk: offset as u64,
+                                    offset: p as u64,
+                                },
+                                topic: None,
+                                what: "a message record of at least 22 bytes".into(),
+                            })?;
+                        records.push(RecordRef {
+                            conn: u32::from(ch),
+                            log_time_ns: t,
+                            start: s + MESSAGE_HEADER_LEN,
+                            len: e - s - MESSAGE_HEADER_LEN,
+                            place: p as u64,
+                        });
                     }
                     p = e;
                 }
@@ -363,17 +492,35 @@ impl Container for McapReader {
                 let mut records = Vec::with_capacity(offsets.len());
                 for &at in offsets {
                     let (_, s, e) = frame(buf, at).map_err(|w| self.corrupt(at as u64, w))?;
-                    let (ch, t) = message_header(&buf[s..e]).ok_or_else(|| self.corrupt(at as u64, "a message record of at least 22 bytes"))?;
-                    records.push(RecordRef { conn: u32::from(ch), log_time_ns: t, start: s + MESSAGE_HEADER_LEN, len: e - s - MESSAGE_HEADER_LEN, place: at as u64 });
+                    let (ch, t) = message_header(&buf[s..e]).ok_or_else(|| {
+                        self.corrupt(at as u64, "a message record of at least 22 bytes")
+                    })?;
+                    records.push(RecordRef {
+                        conn: u32::from(ch),
+                        log_time_ns: t,
+                        start: s + MESSAGE_HEADER_LEN,
+                        len: e - s - MESSAGE_HEADER_LEN,
+                        place: at as u64,
+                    });
                 }
-                Ok(UnitData { bytes: SharedBytes::Mapped { map: self.map.clone(), start: 0, len: buf.len() }, records })
+                Ok(UnitData {
+                    bytes: SharedBytes::Mapped {
+                        map: self.map.clone(),
+                        start: 0,
+                        len: buf.len(),
+                    },
+                    records,
+                })
             }
         }
     }
 
     fn place_of(&self, unit: usize, record_place: u64) -> Place {
         match self.kinds.get(unit) {
-            Some(UnitKind::Chunk) => Place::InChunk { chunk: self.units[unit].offset, offset: record_place },
+            Some(UnitKind::Chunk) => Place::InChunk {
+                chunk: self.units[unit].offset,
+                offset: record_place,
+            },
             _ => Place::Byte(record_place),
         }
     }

@@ -24,7 +24,11 @@ fn lex(text: &str, owner: &str) -> Result<Lexed, DefinitionError> {
     let mut i = 0;
     let mut line = 1;
     let mut tokens = Vec::new();
-    let err = |line: usize, what: String| DefinitionError { type_name: owner.into(), line, what };
+    let err = |line: usize, what: String| DefinitionError {
+        type_name: owner.into(),
+        line,
+        what,
+    };
     while i < bytes.len() {
         let c = bytes[i];
         match c {
@@ -138,7 +142,11 @@ impl<'t> Parser<'t> {
     }
 
     fn err(&self, what: impl Into<String>) -> DefinitionError {
-        DefinitionError { type_name: self.owner.clone(), line: self.line(), what: what.into() }
+        DefinitionError {
+            type_name: self.owner.clone(),
+            line: self.line(),
+            what: what.into(),
+        }
     }
 
     fn peek(&self) -> Option<&Token> {
@@ -227,7 +235,9 @@ impl<'t> Parser<'t> {
                             Some(Token::Number(n)) => n,
                             Some(Token::Str(s)) => s,
                             Some(Token::Ident(s)) => s,
-                            other => return Err(self.err(format!("a constant value, found {other:?}"))),
+                            other => {
+                                return Err(self.err(format!("a constant value, found {other:?}")))
+                            }
                         };
                         self.expect_punct(';')?;
                         // Constants live in module `<Name>_Constants` beside struct `<Name>`.
@@ -236,12 +246,17 @@ impl<'t> Parser<'t> {
                             .and_then(|m| m.strip_suffix("_Constants"))
                             .unwrap_or_default()
                             .to_string();
-                        self.constants
-                            .entry(owner)
-                            .or_default()
-                            .push(ConstantDef { name, base, value });
+                        self.constants.entry(owner).or_default().push(ConstantDef {
+                            name,
+                            base,
+                            value,
+                        });
                     }
-                    other => return Err(self.err(format!("module, struct, typedef or const, found `{other}`"))),
+                    other => {
+                        return Err(
+                            self.err(format!("module, struct, typedef or const, found `{other}`"))
+                        )
+                    }
                 },
                 Token::Punct(';') => self.pos += 1,
                 other => return Err(self.err(format!("a definition, found {other:?}"))),
@@ -275,13 +290,22 @@ impl<'t> Parser<'t> {
                     let fname = self.ident()?;
                     let arity = self.array_suffix(arity)?;
                     self.expect_punct(';')?;
-                    fields.push(FieldDef { name: fname, base, arity, default: None });
+                    fields.push(FieldDef {
+                        name: fname,
+                        base,
+                        arity,
+                        default: None,
+                    });
                 }
                 None => return Err(self.err(format!("the end of struct `{name}`"))),
             }
         }
         self.expect_punct(';')?;
-        self.defs.push(MsgDef { name: type_name, fields, constants: Vec::new() });
+        self.defs.push(MsgDef {
+            name: type_name,
+            fields,
+            constants: Vec::new(),
+        });
         Ok(())
     }
 
@@ -328,7 +352,9 @@ impl<'t> Parser<'t> {
                 let bound = if self.peek() == Some(&Token::Punct('<')) {
                     self.pos += 1;
                     let n = match self.next() {
-                        Some(Token::Number(n)) => n.parse::<u32>().map_err(|_| self.err("a string bound"))?,
+                        Some(Token::Number(n)) => {
+                            n.parse::<u32>().map_err(|_| self.err("a string bound"))?
+                        }
                         other => return Err(self.err(format!("a string bound, found {other:?}"))),
                     };
                     self.expect_punct('>')?;
@@ -337,7 +363,11 @@ impl<'t> Parser<'t> {
                     None
                 };
                 return Ok((
-                    if first == "string" { BaseType::String(bound) } else { BaseType::WString(bound) },
+                    if first == "string" {
+                        BaseType::String(bound)
+                    } else {
+                        BaseType::WString(bound)
+                    },
                     Arity::Single,
                 ));
             }
@@ -370,7 +400,11 @@ impl<'t> Parser<'t> {
                             BaseType::UInt32
                         }
                     }
-                    other => return Err(self.err(format!("short or long after unsigned, found `{other}`"))),
+                    other => {
+                        return Err(
+                            self.err(format!("short or long after unsigned, found `{other}`"))
+                        )
+                    }
                 })
             }
             other => BaseType::primitive(other, Dialect::Ros2)
@@ -406,38 +440,39 @@ pub fn parse_idl_sections(main: &TypeName, text: &str) -> Result<Vec<MsgDef>, De
     let mut section = String::new();
     let mut offset_line = 0usize;
     let mut section_start = 0usize;
-    let flush = |section: &str, start: usize, all: &mut Vec<MsgDef>| -> Result<(), DefinitionError> {
-        let lexed = lex(section, main.as_str()).map_err(|mut e| {
-            e.line += start;
-            e
-        })?;
-        let mut parser = Parser {
-            tokens: &lexed.tokens,
-            pos: 0,
-            owner: main.to_string(),
-            typedefs: HashMap::new(),
-            defs: Vec::new(),
-            constants: HashMap::new(),
-        };
-        parser
-            .definitions(&mut Vec::new())
-            .and_then(|()| match parser.peek() {
-                None => Ok(()),
-                Some(t) => Err(parser.err(format!("the end of the text, found {t:?}"))),
-            })
-            .map_err(|mut e| {
+    let flush =
+        |section: &str, start: usize, all: &mut Vec<MsgDef>| -> Result<(), DefinitionError> {
+            let lexed = lex(section, main.as_str()).map_err(|mut e| {
                 e.line += start;
                 e
             })?;
-        let mut constants = parser.constants;
-        for mut def in parser.defs {
-            if let Some(c) = constants.remove(def.name.short()) {
-                def.constants = c;
+            let mut parser = Parser {
+                tokens: &lexed.tokens,
+                pos: 0,
+                owner: main.to_string(),
+                typedefs: HashMap::new(),
+                defs: Vec::new(),
+                constants: HashMap::new(),
+            };
+            parser
+                .definitions(&mut Vec::new())
+                .and_then(|()| match parser.peek() {
+                    None => Ok(()),
+                    Some(t) => Err(parser.err(format!("the end of the text, found {t:?}"))),
+                })
+                .map_err(|mut e| {
+                    e.line += start;
+                    e
+                })?;
+            let mut constants = parser.constants;
+            for mut def in parser.defs {
+                if let Some(c) = constants.remove(def.name.short()) {
+                    def.constants = c;
+                }
+                all.push(def);
             }
-            all.push(def);
-        }
-        Ok(())
-    };
+            Ok(())
+        };
     for line in text.lines() {
         offset_line += 1;
         let t = line.trim();
@@ -523,7 +558,10 @@ module sensor_msgs {
         let main = TypeName::parse("std_msgs/msg/Header").expect("name");
         let defs = parse_idl_sections(&main, text).expect("parses");
         assert_eq!(defs[0].name, main);
-        assert_eq!(defs[0].fields[0].base, BaseType::Complex(TypeName::parse("builtin_interfaces/msg/Time").expect("n")));
+        assert_eq!(
+            defs[0].fields[0].base,
+            BaseType::Complex(TypeName::parse("builtin_interfaces/msg/Time").expect("n"))
+        );
         let x = defs.iter().find(|d| d.name.short() == "X").expect("X");
         assert_eq!(x.fields[0].base, BaseType::Float64);
         assert_eq!(x.fields[0].arity, Arity::Fixed(9));
@@ -539,8 +577,11 @@ module sensor_msgs {
     #[test]
     fn idl_errors_have_lines() {
         let main = TypeName::parse("p/msg/T").expect("name");
-        let err = parse_idl_sections(&main, "module p {\n module msg {\n struct T {\n int32 ;\n };\n };\n};\n")
-            .expect_err("missing name");
+        let err = parse_idl_sections(
+            &main,
+            "module p {\n module msg {\n struct T {\n int32 ;\n };\n };\n};\n",
+        )
+        .expect_err("missing name");
         assert_eq!(err.line, 4);
     }
 }

@@ -41,7 +41,13 @@ mod tests {
     #[test]
     fn service_event_from_srv_text() {
         let main = TypeName::parse("test_msgs/srv/BasicTypes_Event").expect("name");
-        let defs = parse_definition(&main, "bool a\nstring s\n---\nint32 b\n", DefinitionFormat::Msg, Dialect::Ros2).expect("parses");
+        let defs = parse_definition(
+            &main,
+            "bool a\nstring s\n---\nint32 b\n",
+            DefinitionFormat::Msg,
+            Dialect::Ros2,
+        )
+        .expect("parses");
         assert_eq!(defs[0].name, main);
         assert_eq!(defs[0].fields[1].arity, Arity::Bounded(1));
         assert_eq!(defs[1].name.as_str(), "test_msgs/srv/BasicTypes_Request");
@@ -58,7 +64,9 @@ pub fn parse_definition(
     dialect: Dialect,
 ) -> Result<Vec<MsgDef>, DefinitionError> {
     match format {
-        DefinitionFormat::Msg if is_service_text(main, text) => service_event_defs(main, text, dialect),
+        DefinitionFormat::Msg if is_service_text(main, text) => {
+            service_event_defs(main, text, dialect)
+        }
         DefinitionFormat::Msg => parse_msg_sections(main, text, dialect),
         DefinitionFormat::Idl => parse_idl_sections(main, text),
     }
@@ -72,23 +80,45 @@ fn is_service_text(main: &TypeName, text: &str) -> bool {
 
 /// Builds `Name_Request`, `Name_Response` and the `Name_Event` wrapper rosidl generates
 /// (`service_msgs/ServiceEventInfo info`, at most one request, at most one response).
-fn service_event_defs(main: &TypeName, text: &str, dialect: Dialect) -> Result<Vec<MsgDef>, DefinitionError> {
+fn service_event_defs(
+    main: &TypeName,
+    text: &str,
+    dialect: Dialect,
+) -> Result<Vec<MsgDef>, DefinitionError> {
     let pkg = main.package();
     let short = main.short();
-    let service = short.strip_suffix("_Event").or_else(|| short.strip_suffix("_Request")).or_else(|| short.strip_suffix("_Response")).unwrap_or(short);
-    let name = |suffix: &str| TypeName::parse(&format!("{pkg}/srv/{service}{suffix}")).unwrap_or_else(|| main.clone());
+    let service = short
+        .strip_suffix("_Event")
+        .or_else(|| short.strip_suffix("_Request"))
+        .or_else(|| short.strip_suffix("_Response"))
+        .unwrap_or(short);
+    let name = |suffix: &str| {
+        TypeName::parse(&format!("{pkg}/srv/{service}{suffix}")).unwrap_or_else(|| main.clone())
+    };
     // Only the first `---` splits a service (actions would have two).
     let mut parts = text.splitn(2, "\n---");
     let request_text = parts.next().unwrap_or_default();
-    let response_text = parts.next().map(|r| r.trim_start_matches(|c| c != '\n').trim_start_matches('\n')).unwrap_or_default();
+    let response_text = parts
+        .next()
+        .map(|r| r.trim_start_matches(|c| c != '\n').trim_start_matches('\n'))
+        .unwrap_or_default();
     let request = parse_msg(&name("_Request"), request_text, dialect, 1)?;
     let response_line = request_text.lines().count() + 2;
     let response = parse_msg(&name("_Response"), response_text, dialect, response_line)?;
-    let field = |n: &str, t: TypeName, arity| FieldDef { name: n.into(), base: BaseType::Complex(t), arity, default: None };
+    let field = |n: &str, t: TypeName, arity| FieldDef {
+        name: n.into(),
+        base: BaseType::Complex(t),
+        arity,
+        default: None,
+    };
     let event = MsgDef {
         name: name("_Event"),
         fields: vec![
-            field("info", TypeName::new("service_msgs", "ServiceEventInfo"), Arity::Single),
+            field(
+                "info",
+                TypeName::new("service_msgs", "ServiceEventInfo"),
+                Arity::Single,
+            ),
             field("request", request.name.clone(), Arity::Bounded(1)),
             field("response", response.name.clone(), Arity::Bounded(1)),
         ],

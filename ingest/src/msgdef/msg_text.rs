@@ -61,7 +61,11 @@ pub fn parse_msg(
     dialect: Dialect,
     first_line: usize,
 ) -> Result<MsgDef, DefinitionError> {
-    let mut def = MsgDef { name: name.clone(), fields: Vec::new(), constants: Vec::new() };
+    let mut def = MsgDef {
+        name: name.clone(),
+        fields: Vec::new(),
+        constants: Vec::new(),
+    };
     for (index, raw) in text.lines().enumerate() {
         let line_no = first_line + index;
         let err = |what: String| DefinitionError {
@@ -91,7 +95,11 @@ pub fn parse_msg(
             if !is_identifier(cname) {
                 return Err(err(format!("a constant name, found `{cname}`")));
             }
-            def.constants.push(ConstantDef { name: cname.to_string(), base, value });
+            def.constants.push(ConstantDef {
+                name: cname.to_string(),
+                base,
+                value,
+            });
             continue;
         }
         let rest = strip_comment(rest).trim();
@@ -148,11 +156,7 @@ fn is_identifier(s: &str) -> bool {
 }
 
 /// Parses a type word such as `float64[9]`, `string<=10[<=3]`, `Header`, `geometry_msgs/Point[]`.
-fn parse_type(
-    word: &str,
-    owner: &TypeName,
-    dialect: Dialect,
-) -> Result<(BaseType, Arity), String> {
+fn parse_type(word: &str, owner: &TypeName, dialect: Dialect) -> Result<(BaseType, Arity), String> {
     let (elem, arity) = match word.find('[') {
         Some(open) => {
             let close = word
@@ -196,9 +200,17 @@ fn parse_base(elem: &str, owner: &TypeName, dialect: Dialect) -> Result<BaseType
         return Ok(prim);
     }
     match (elem, dialect) {
-        ("time", Dialect::Ros2) => return Ok(BaseType::Complex(TypeName::new("builtin_interfaces", "Time"))),
+        ("time", Dialect::Ros2) => {
+            return Ok(BaseType::Complex(TypeName::new(
+                "builtin_interfaces",
+                "Time",
+            )))
+        }
         ("duration", Dialect::Ros2) => {
-            return Ok(BaseType::Complex(TypeName::new("builtin_interfaces", "Duration")))
+            return Ok(BaseType::Complex(TypeName::new(
+                "builtin_interfaces",
+                "Duration",
+            )))
         }
         // A bare `Header` always means std_msgs' (genmsg and rosidl agree).
         ("Header", _) => return Ok(BaseType::Complex(TypeName::new("std_msgs", "Header"))),
@@ -233,8 +245,14 @@ mod tests {
         let defs = parse_msg_sections(&name("sensor_msgs/PointCloud2"), text, Dialect::Ros1)
             .expect("parses");
         assert_eq!(defs.len(), 3);
-        assert_eq!(defs[0].fields[0].base, BaseType::Complex(name("std_msgs/Header")));
-        assert_eq!(defs[0].fields[2].base, BaseType::Complex(name("sensor_msgs/PointField")));
+        assert_eq!(
+            defs[0].fields[0].base,
+            BaseType::Complex(name("std_msgs/Header"))
+        );
+        assert_eq!(
+            defs[0].fields[2].base,
+            BaseType::Complex(name("sensor_msgs/PointField"))
+        );
         assert_eq!(defs[0].fields[2].arity, Arity::Dynamic);
         assert_eq!(defs[1].fields[1].base, BaseType::Time);
         assert_eq!(defs[2].constants[0].name, "FLOAT32");
@@ -243,7 +261,8 @@ mod tests {
 
     #[test]
     fn ros2_bounds_defaults_and_empty() {
-        let text = "string<=10 name \"hi\"\nint32[<=5] values [1, 2]\nfloat64[9] k\nstring S='a#b'\n";
+        let text =
+            "string<=10 name \"hi\"\nint32[<=5] values [1, 2]\nfloat64[9] k\nstring S='a#b'\n";
         let def = parse_msg(&name("pkg/msg/T"), text, Dialect::Ros2, 1).expect("parses");
         assert_eq!(def.fields[0].base, BaseType::String(Some(10)));
         assert_eq!(def.fields[0].default.as_deref(), Some("\"hi\""));
@@ -257,8 +276,13 @@ mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        let err = parse_msg(&name("p/msg/T"), "int32 a\nfloat64[x] b\n", Dialect::Ros2, 1)
-            .expect_err("bad size");
+        let err = parse_msg(
+            &name("p/msg/T"),
+            "int32 a\nfloat64[x] b\n",
+            Dialect::Ros2,
+            1,
+        )
+        .expect_err("bad size");
         assert_eq!(err.line, 2);
         assert!(err.what.contains("array size"), "{}", err.what);
         let err = parse_msg(&name("p/msg/T"), "int32\n", Dialect::Ros2, 1).expect_err("no name");

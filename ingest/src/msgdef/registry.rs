@@ -22,9 +22,15 @@ pub struct Registry {
 #[derive(Debug, thiserror::Error)]
 pub enum MsgPathError {
     #[error("{path}: cannot read: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: {source}")]
-    Definition { path: String, source: DefinitionError },
+    Definition {
+        path: String,
+        source: DefinitionError,
+    },
 }
 
 impl Registry {
@@ -44,7 +50,11 @@ impl Registry {
             else {
                 continue;
             };
-            let dialect = if gen == "ros1" { Dialect::Ros1 } else { Dialect::Ros2 };
+            let dialect = if gen == "ros1" {
+                Dialect::Ros1
+            } else {
+                Dialect::Ros2
+            };
             let name = TypeName::new(pkg, file.trim_end_matches(".msg"));
             // The bundled files are tested to parse (tests::bundled_set_parses).
             if let Ok(def) = parse_msg(&name, text, dialect, 1) {
@@ -80,8 +90,10 @@ impl Registry {
         let mut count = 0;
         let mut stack = vec![dir.to_path_buf()];
         while let Some(d) = stack.pop() {
-            let entries = std::fs::read_dir(&d)
-                .map_err(|source| MsgPathError::Io { path: d.display().to_string(), source })?;
+            let entries = std::fs::read_dir(&d).map_err(|source| MsgPathError::Io {
+                path: d.display().to_string(),
+                source,
+            })?;
             let mut paths: Vec<_> = entries.filter_map(Result::ok).map(|e| e.path()).collect();
             paths.sort();
             for path in paths {
@@ -92,13 +104,19 @@ impl Registry {
                 if path.extension().is_none_or(|e| e != "msg") {
                     continue;
                 }
-                let short = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+                let short = path
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or_default();
                 let parent = path.parent();
                 let pkg_dir = match parent.and_then(|p| p.file_name()).and_then(|s| s.to_str()) {
                     Some("msg") => parent.and_then(|p| p.parent()),
                     _ => parent,
                 };
-                let pkg = pkg_dir.and_then(|p| p.file_name()).and_then(|s| s.to_str()).unwrap_or_default();
+                let pkg = pkg_dir
+                    .and_then(|p| p.file_name())
+                    .and_then(|s| s.to_str())
+                    .unwrap_or_default();
                 let text = std::fs::read_to_string(&path).map_err(|source| MsgPathError::Io {
                     path: path.display().to_string(),
                     source,
@@ -106,7 +124,10 @@ impl Registry {
                 let name = TypeName::new(pkg, short);
                 for dialect in [Dialect::Ros1, Dialect::Ros2] {
                     let def = parse_msg(&name, &text, dialect, 1).map_err(|source| {
-                        MsgPathError::Definition { path: path.display().to_string(), source }
+                        MsgPathError::Definition {
+                            path: path.display().to_string(),
+                            source,
+                        }
                     })?;
                     self.insert(dialect, def);
                 }
@@ -124,7 +145,11 @@ mod tests {
     #[test]
     fn bundled_set_parses() {
         for (rel, text) in bundled::BUNDLED {
-            let dialect = if rel.starts_with("ros1") { Dialect::Ros1 } else { Dialect::Ros2 };
+            let dialect = if rel.starts_with("ros1") {
+                Dialect::Ros1
+            } else {
+                Dialect::Ros2
+            };
             let name = TypeName::new("p", "T");
             if let Err(e) = parse_msg(&name, text, dialect, 1) {
                 panic!("{rel}: {e}");
@@ -136,6 +161,9 @@ mod tests {
         assert!(reg.get(Dialect::Ros1, &image).is_some());
         assert!(reg.get(Dialect::Ros2, &image).is_some());
         let custom = TypeName::parse("livox_ros_driver2/msg/CustomMsg").expect("name");
-        assert_eq!(reg.get(Dialect::Ros2, &custom).map(|d| d.fields.len()), Some(6));
+        assert_eq!(
+            reg.get(Dialect::Ros2, &custom).map(|d| d.fields.len()),
+            Some(6)
+        );
     }
 }

@@ -36,13 +36,26 @@ fn body(schema: &Schema, index: usize, dialect: Dialect) -> String {
     let t = &schema.types[index];
     let mut out = String::new();
     for c in &t.constants {
-        out.push_str(&format!("{} {}={}\n", c.base.msg_spelling(dialect), c.name, c.value));
+        out.push_str(&format!(
+            "{} {}={}\n",
+            c.base.msg_spelling(dialect),
+            c.name,
+            c.value
+        ));
     }
     for f in &t.fields {
-        if dialect == Dialect::Ros2 && f.name == "structure_needs_at_least_one_member" && t.fields.len() == 1 {
+        if dialect == Dialect::Ros2
+            && f.name == "structure_needs_at_least_one_member"
+            && t.fields.len() == 1
+        {
             continue;
         }
-        out.push_str(&format!("{}{} {}\n", elem_spelling(schema, f.elem, dialect), arity_suffix(f.arity), f.name));
+        out.push_str(&format!(
+            "{}{} {}\n",
+            elem_spelling(schema, f.elem, dialect),
+            arity_suffix(f.arity),
+            f.name
+        ));
     }
     out
 }
@@ -104,12 +117,22 @@ fn md5_of(schema: &Schema, index: usize, memo: &mut Vec<Option<String>>) -> Stri
     let t = &schema.types[index];
     let mut lines = Vec::new();
     for c in &t.constants {
-        lines.push(format!("{} {}={}", c.base.msg_spelling(Dialect::Ros1), c.name, c.value));
+        lines.push(format!(
+            "{} {}={}",
+            c.base.msg_spelling(Dialect::Ros1),
+            c.name,
+            c.value
+        ));
     }
     for f in &t.fields {
         match f.elem {
             Elem::Struct(j) => lines.push(format!("{} {}", md5_of(schema, j, memo), f.name)),
-            e => lines.push(format!("{}{} {}", elem_spelling(schema, e, Dialect::Ros1), arity_suffix(f.arity), f.name)),
+            e => lines.push(format!(
+                "{}{} {}",
+                elem_spelling(schema, e, Dialect::Ros1),
+                arity_suffix(f.arity),
+                f.name
+            )),
         }
     }
     let digest = Md5::digest(lines.join("\n").as_bytes());
@@ -125,19 +148,46 @@ mod tests {
 
     fn ros1(name: &str) -> Schema {
         let reg = Registry::bundled();
-        Schema::compile(&TypeName::parse(name).expect("name"), &[], &reg, Dialect::Ros1).expect("compiles")
+        Schema::compile(
+            &TypeName::parse(name).expect("name"),
+            &[],
+            &reg,
+            Dialect::Ros1,
+        )
+        .expect("compiles")
     }
 
     #[test]
     fn md5_sums_match_ros1() {
         // Published sums of the ROS1 (Noetic) standard messages.
-        assert_eq!(ros1_md5(&ros1("std_msgs/Header")), "2176decaecbce78abc3b96ef049fabed");
-        assert_eq!(ros1_md5(&ros1("sensor_msgs/Image")), "060021388200f6f0f447d0fcd9c64743");
-        assert_eq!(ros1_md5(&ros1("sensor_msgs/PointCloud2")), "1158d486dd51d683ce2f1be655c3c181");
-        assert_eq!(ros1_md5(&ros1("sensor_msgs/Imu")), "6a62c6daae103f4ff57a132d6f95cec2");
-        assert_eq!(ros1_md5(&ros1("nav_msgs/Odometry")), "cd5e73d190d741a2f92e81eda573aca7");
-        assert_eq!(ros1_md5(&ros1("tf2_msgs/TFMessage")), "94810edda583a504dfda3829e70d7eec");
-        assert_eq!(ros1_md5(&ros1("sensor_msgs/NavSatFix")), "2d3a8cd499b9b4a0249fb98fd05cfa48");
+        assert_eq!(
+            ros1_md5(&ros1("std_msgs/Header")),
+            "2176decaecbce78abc3b96ef049fabed"
+        );
+        assert_eq!(
+            ros1_md5(&ros1("sensor_msgs/Image")),
+            "060021388200f6f0f447d0fcd9c64743"
+        );
+        assert_eq!(
+            ros1_md5(&ros1("sensor_msgs/PointCloud2")),
+            "1158d486dd51d683ce2f1be655c3c181"
+        );
+        assert_eq!(
+            ros1_md5(&ros1("sensor_msgs/Imu")),
+            "6a62c6daae103f4ff57a132d6f95cec2"
+        );
+        assert_eq!(
+            ros1_md5(&ros1("nav_msgs/Odometry")),
+            "cd5e73d190d741a2f92e81eda573aca7"
+        );
+        assert_eq!(
+            ros1_md5(&ros1("tf2_msgs/TFMessage")),
+            "94810edda583a504dfda3829e70d7eec"
+        );
+        assert_eq!(
+            ros1_md5(&ros1("sensor_msgs/NavSatFix")),
+            "2d3a8cd499b9b4a0249fb98fd05cfa48"
+        );
     }
 
     #[test]
@@ -145,6 +195,9 @@ mod tests {
         let text = ros1_message_definition(&ros1("nav_msgs/Odometry"));
         assert_eq!(text.matches("MSG: geometry_msgs/Pose\n").count(), 1);
         assert_eq!(text.matches("MSG: std_msgs/Header\n").count(), 1);
-        assert!(text.starts_with("std_msgs/Header header\nstring child_frame_id\n"), "{text}");
+        assert!(
+            text.starts_with("std_msgs/Header header\nstring child_frame_id\n"),
+            "{text}"
+        );
     }
 }

@@ -133,13 +133,21 @@ impl Schema {
                 .map(|d| (*d).clone())
                 .or_else(|| fallback.get(dialect, name).map(|d| (**d).clone()))
         };
-        let mut builder = Builder { dialect, types: Vec::new(), index: HashMap::new(), stack: Vec::new() };
+        let mut builder = Builder {
+            dialect,
+            types: Vec::new(),
+            index: HashMap::new(),
+            stack: Vec::new(),
+        };
         let root_def = lookup(root).ok_or_else(|| SchemaError::Missing {
             missing: root.to_string(),
             needed_by: "the connection".into(),
         })?;
         builder.add(root_def, &lookup)?;
-        Ok(Schema { dialect, types: builder.types })
+        Ok(Schema {
+            dialect,
+            types: builder.types,
+        })
     }
 
     /// The root type.
@@ -182,7 +190,11 @@ struct Builder {
 }
 
 impl Builder {
-    fn add(&mut self, def: MsgDef, lookup: &dyn Fn(&TypeName) -> Option<MsgDef>) -> Result<usize, SchemaError> {
+    fn add(
+        &mut self,
+        def: MsgDef,
+        lookup: &dyn Fn(&TypeName) -> Option<MsgDef>,
+    ) -> Result<usize, SchemaError> {
         if let Some(&i) = self.index.get(&def.name) {
             return Ok(i);
         }
@@ -203,7 +215,10 @@ impl Builder {
             let elem = match &f.base {
                 BaseType::Complex(name) => {
                     if self.stack.contains(name) {
-                        return Err(SchemaError::Recursive { type_name: name.to_string(), field: f.name.clone() });
+                        return Err(SchemaError::Recursive {
+                            type_name: name.to_string(),
+                            field: f.name.clone(),
+                        });
                     }
                     let nested = lookup(name).ok_or_else(|| SchemaError::Missing {
                         missing: name.to_string(),
@@ -213,7 +228,11 @@ impl Builder {
                 }
                 other => prim_elem(other, self.dialect),
             };
-            fields.push(CompiledField { name: f.name.clone(), elem, arity: f.arity });
+            fields.push(CompiledField {
+                name: f.name.clone(),
+                elem,
+                arity: f.arity,
+            });
         }
         self.stack.pop();
         let ros1_fixed_size = ros1_fixed(&fields, &self.types);
@@ -341,7 +360,9 @@ fn cdr_strides(fields: &[CompiledField], types: &[CompiledType]) -> [Option<u32>
         if phase % fa != 0 {
             continue;
         }
-        let Some(end) = sim_cdr(fields, types, phase) else { continue };
+        let Some(end) = sim_cdr(fields, types, phase) else {
+            continue;
+        };
         let next = end.div_ceil(fa) * fa;
         let stride = next - phase;
         if next % ma == phase % ma {
@@ -380,23 +401,54 @@ mod tests {
     #[test]
     fn compiles_pointcloud_from_bundled() {
         let reg = Registry::bundled();
-        let s = Schema::compile(&name("sensor_msgs/msg/PointCloud2"), &[], &reg, Dialect::Ros2)
-            .expect("compiles");
+        let s = Schema::compile(
+            &name("sensor_msgs/msg/PointCloud2"),
+            &[],
+            &reg,
+            Dialect::Ros2,
+        )
+        .expect("compiles");
         assert_eq!(s.root().fields.len(), 9);
-        let time = s.types.iter().find(|t| t.name.short() == "Time").expect("time");
-        assert_eq!(time.cdr_strides, [Some(8), None, None, None, Some(8), None, None, None]);
-        let s1 = Schema::compile(&name("livox_ros_driver2/CustomMsg"), &[], &reg, Dialect::Ros1)
-            .expect("compiles");
-        let point = s1.types.iter().find(|t| t.name.short() == "CustomPoint").expect("point");
+        let time = s
+            .types
+            .iter()
+            .find(|t| t.name.short() == "Time")
+            .expect("time");
+        assert_eq!(
+            time.cdr_strides,
+            [Some(8), None, None, None, Some(8), None, None, None]
+        );
+        let s1 = Schema::compile(
+            &name("livox_ros_driver2/CustomMsg"),
+            &[],
+            &reg,
+            Dialect::Ros1,
+        )
+        .expect("compiles");
+        let point = s1
+            .types
+            .iter()
+            .find(|t| t.name.short() == "CustomPoint")
+            .expect("point");
         assert_eq!(point.ros1_fixed_size, Some(19));
-        let s2 = Schema::compile(&name("livox_ros_driver2/CustomMsg"), &[], &reg, Dialect::Ros2)
-            .expect("compiles");
-        let point = s2.types.iter().find(|t| t.name.short() == "CustomPoint").expect("point");
+        let s2 = Schema::compile(
+            &name("livox_ros_driver2/CustomMsg"),
+            &[],
+            &reg,
+            Dialect::Ros2,
+        )
+        .expect("compiles");
+        let point = s2
+            .types
+            .iter()
+            .find(|t| t.name.short() == "CustomPoint")
+            .expect("point");
         assert_eq!(point.cdr_strides[0], Some(20));
         assert_eq!(point.cdr_strides[4], Some(20));
         // A struct {uint8, float64} shifts its padding with the phase: phase 1 is not aligned.
-        let def = super::super::parse_msg(&name("p/msg/A"), "uint8 a\nfloat64 b\n", Dialect::Ros2, 1)
-            .expect("parses");
+        let def =
+            super::super::parse_msg(&name("p/msg/A"), "uint8 a\nfloat64 b\n", Dialect::Ros2, 1)
+                .expect("parses");
         let s3 = Schema::compile(&name("p/msg/A"), &[def], &reg, Dialect::Ros2).expect("compiles");
         assert_eq!(s3.root().cdr_strides[0], Some(16));
         assert_eq!(s3.root().cdr_strides[1], None);
@@ -406,11 +458,16 @@ mod tests {
     #[test]
     fn missing_types_are_named() {
         let reg = Registry::empty();
-        let def = super::super::parse_msg(&name("p/msg/A"), "q/B b\n", Dialect::Ros2, 1).expect("parses");
-        let err = Schema::compile(&name("p/msg/A"), &[def], &reg, Dialect::Ros2).expect_err("missing");
+        let def =
+            super::super::parse_msg(&name("p/msg/A"), "q/B b\n", Dialect::Ros2, 1).expect("parses");
+        let err =
+            Schema::compile(&name("p/msg/A"), &[def], &reg, Dialect::Ros2).expect_err("missing");
         assert_eq!(
             err,
-            SchemaError::Missing { missing: "q/msg/B".into(), needed_by: "p/msg/A.b".into() }
+            SchemaError::Missing {
+                missing: "q/msg/B".into(),
+                needed_by: "p/msg/A.b".into()
+            }
         );
     }
 }

@@ -28,9 +28,8 @@ impl TypeName {
         } else {
             text.split('/').collect()
         };
-        let valid = |s: &str| {
-            !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        };
+        let valid =
+            |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
         match parts.as_slice() {
             [pkg, name] if valid(pkg) && valid(name) => Some(TypeName(format!("{pkg}/msg/{name}"))),
             [pkg, kind, name] if valid(pkg) && valid(kind) && valid(name) => {

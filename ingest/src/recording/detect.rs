@@ -59,13 +59,18 @@ pub fn open_container(path: &Path, salvage: bool) -> Result<(Box<dyn Container>,
             let (r, losses) = McapReader::open(path, salvage, false)?;
             Ok((Box::new(r), losses))
         }
-        Some(FileKind::Sqlite) | Some(FileKind::ZstdCompressed) => Ok((Box::new(Db3Reader::open(path, false)?), Vec::new())),
+        Some(FileKind::Sqlite) | Some(FileKind::ZstdCompressed) => {
+            Ok((Box::new(Db3Reader::open(path, false)?), Vec::new()))
+        }
         None => {
             let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
             let what = if size == 0 {
                 "a recording, found an empty file".to_string()
             } else {
-                format!("a recording: `{}` (ROS1 bag), MCAP magic, or a sqlite3 header", String::from_utf8_lossy(bag1::MAGIC).trim())
+                format!(
+                    "a recording: `{}` (ROS1 bag), MCAP magic, or a sqlite3 header",
+                    String::from_utf8_lossy(bag1::MAGIC).trim()
+                )
             };
             Err(IngestError::corrupt(path, Place::Byte(0), what))
         }
@@ -74,7 +79,10 @@ pub fn open_container(path: &Path, salvage: bool) -> Result<(Box<dyn Container>,
 
 /// Opens a path given by the user: a file, a ROS2 bag folder, or its metadata.yaml. A folder
 /// without metadata.yaml opens every recording file directly inside it, in name order.
-pub(super) fn open_path(path: &Path, salvage: bool) -> Result<Vec<(Box<dyn Container>, Vec<Loss>)>> {
+pub(super) fn open_path(
+    path: &Path,
+    salvage: bool,
+) -> Result<Vec<(Box<dyn Container>, Vec<Loss>)>> {
     if path.is_dir() {
         if path.join("metadata.yaml").is_file() {
             return Ok(open_folder(path, salvage)?.1);
@@ -92,7 +100,10 @@ pub(super) fn open_path(path: &Path, salvage: bool) -> Result<Vec<(Box<dyn Conta
             }
         }
         if out.is_empty() {
-            return Err(IngestError::Usage(format!("{}: no metadata.yaml and no recording files in this folder", path.display())));
+            return Err(IngestError::Usage(format!(
+                "{}: no metadata.yaml and no recording files in this folder",
+                path.display()
+            )));
         }
         return Ok(out);
     }
@@ -101,7 +112,10 @@ pub(super) fn open_path(path: &Path, salvage: bool) -> Result<Vec<(Box<dyn Conta
         return Ok(open_folder(dir, salvage)?.1);
     }
     if !path.exists() {
-        return Err(IngestError::io(path, std::io::Error::new(std::io::ErrorKind::NotFound, "no such file or folder")));
+        return Err(IngestError::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::NotFound, "no such file or folder"),
+        ));
     }
     Ok(vec![open_container(path, salvage)?])
 }

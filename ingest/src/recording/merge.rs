@@ -48,10 +48,10 @@ impl<'r> Messages<'r> {
             for (ui, u) in f.units().iter().enumerate() {
                 if let Some(filter) = &filter {
                     let known = !u.connections.is_empty();
-                    let wanted = u
-                        .connections
-                        .iter()
-                        .any(|&id| rec.connection_index(fi, id).is_some_and(|c| filter.contains(&c)));
+                    let wanted = u.connections.iter().any(|&id| {
+                        rec.connection_index(fi, id)
+                            .is_some_and(|c| filter.contains(&c))
+                    });
                     if known && !wanted {
                         continue;
                     }
@@ -60,7 +60,15 @@ impl<'r> Messages<'r> {
             }
         }
         pending.sort_by(|a, b| b.cmp(a));
-        Messages { rec, filter, pending, slots: Vec::new(), heap: BinaryHeap::new(), losses: Vec::new(), failed: false }
+        Messages {
+            rec,
+            filter,
+            pending,
+            slots: Vec::new(),
+            heap: BinaryHeap::new(),
+            losses: Vec::new(),
+            failed: false,
+        }
     }
 
     /// Units skipped by salvage so far.
@@ -98,12 +106,23 @@ impl<'r> Messages<'r> {
         if records.is_empty() {
             return Ok(());
         }
-        let slot = self.slots.iter().position(Option::is_none).unwrap_or_else(|| {
-            self.slots.push(None);
-            self.slots.len() - 1
+        let slot = self
+            .slots
+            .iter()
+            .position(Option::is_none)
+            .unwrap_or_else(|| {
+                self.slots.push(None);
+                self.slots.len() - 1
+            });
+        self.heap
+            .push(Reverse((records[0].1.log_time_ns, file, unit, slot)));
+        self.slots[slot] = Some(Loaded {
+            file,
+            unit,
+            bytes: data.bytes,
+            records,
+            next: 0,
         });
-        self.heap.push(Reverse((records[0].1.log_time_ns, file, unit, slot)));
-        self.slots[slot] = Some(Loaded { file, unit, bytes: data.bytes, records, next: 0 });
         Ok(())
     }
 }
@@ -137,7 +156,11 @@ impl<'r> Iterator for Messages<'r> {
             loaded.next += 1;
             let file = loaded.file;
             let unit = loaded.unit;
-            let payload = Payload { bytes: loaded.bytes.clone(), start: r.start, len: r.len };
+            let payload = Payload {
+                bytes: loaded.bytes.clone(),
+                start: r.start,
+                len: r.len,
+            };
             if let Some((_, nr)) = loaded.records.get(loaded.next) {
                 self.heap.push(Reverse((nr.log_time_ns, file, unit, slot)));
             } else {

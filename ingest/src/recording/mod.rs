@@ -78,11 +78,21 @@ impl Recording {
                 losses.extend(lost);
             }
         }
-        Ok(Recording::from_containers(files, losses, &registry, options.salvage))
+        Ok(Recording::from_containers(
+            files,
+            losses,
+            &registry,
+            options.salvage,
+        ))
     }
 
     /// Builds a recording from already opened files.
-    pub fn from_containers(files: Vec<Box<dyn Container>>, losses: Vec<Loss>, registry: &Registry, salvage: bool) -> Recording {
+    pub fn from_containers(
+        files: Vec<Box<dyn Container>>,
+        losses: Vec<Loss>,
+        registry: &Registry,
+        salvage: bool,
+    ) -> Recording {
         let mut connections = Vec::new();
         let mut by_file_id = HashMap::new();
         let mut cache: HashMap<(String, String, bool), Arc<Schema>> = HashMap::new();
@@ -90,7 +100,10 @@ impl Recording {
             for info in f.connections() {
                 let key = (
                     info.type_name.to_string(),
-                    info.definition.as_ref().map(|d| d.0.clone()).unwrap_or_default(),
+                    info.definition
+                        .as_ref()
+                        .map(|d| d.0.clone())
+                        .unwrap_or_default(),
                     info.dialect == crate::msgdef::Dialect::Ros1,
                 );
                 let schema = match cache.get(&key) {
@@ -100,10 +113,20 @@ impl Recording {
                     }),
                 };
                 by_file_id.insert((fi, info.id), connections.len());
-                connections.push(Connection { file: fi, info: info.clone(), schema });
+                connections.push(Connection {
+                    file: fi,
+                    info: info.clone(),
+                    schema,
+                });
             }
         }
-        Recording { files, connections, by_file_id, losses, salvage }
+        Recording {
+            files,
+            connections,
+            by_file_id,
+            losses,
+            salvage,
+        }
     }
 
     /// The files, in the order given (folders expanded).
@@ -150,7 +173,8 @@ impl Recording {
 fn compile(info: &ConnectionInfo, registry: &Registry) -> std::result::Result<Schema, String> {
     let carried = match &info.definition {
         Some((text, format)) if !text.trim().is_empty() => {
-            parse_definition(&info.type_name, text, *format, info.dialect).map_err(|e| e.to_string())?
+            parse_definition(&info.type_name, text, *format, info.dialect)
+                .map_err(|e| e.to_string())?
         }
         _ => Vec::new(),
     };

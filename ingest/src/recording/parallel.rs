@@ -42,11 +42,27 @@ impl Recording {
                     Ok(data) => {
                         for r in &data.records {
                             let conn_index = self.connection_index(fi, r.conn);
-                            visit(&mut acc, UnitVisit { conn_index, record: *r, data: &data.bytes[r.start..r.start + r.len], place: f.place_of(ui, r.place) });
+                            visit(
+                                &mut acc,
+                                UnitVisit {
+                                    conn_index,
+                                    record: *r,
+                                    data: &data.bytes[r.start..r.start + r.len],
+                                    place: f.place_of(ui, r.place),
+                                },
+                            );
                         }
                         Ok((acc, Vec::new()))
                     }
-                    Err(e) if self.salvage => Ok((acc, vec![Loss { path: f.path().to_path_buf(), place: Place::Byte(f.units()[ui].offset), what: e.to_string(), records: f.units()[ui].count }])),
+                    Err(e) if self.salvage => Ok((
+                        acc,
+                        vec![Loss {
+                            path: f.path().to_path_buf(),
+                            place: Place::Byte(f.units()[ui].offset),
+                            what: e.to_string(),
+                            records: f.units()[ui].count,
+                        }],
+                    )),
                     Err(e) => Err(e),
                 }
             })

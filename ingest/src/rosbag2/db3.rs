@@ -3,7 +3,9 @@
 
 use crate::codec::Encoding;
 use crate::compression::{decompress, Codec};
-use crate::container::{ConnectionInfo, Container, FileSummary, RecordRef, SharedBytes, UnitData, UnitInfo};
+use crate::container::{
+    ConnectionInfo, Container, FileSummary, RecordRef, SharedBytes, UnitData, UnitInfo,
+};
 use crate::error::{IngestError, Place, Result};
 use crate::msgdef::{DefinitionFormat, Dialect, TypeName};
 use rusqlite::{Connection, OpenFlags};
@@ -49,7 +51,9 @@ impl Db3Reader {
     /// Opens `path`; `.zstd` files (rosbag2 FILE compression) are decompressed to a temporary
     /// file first. `message_compressed`: every payload is a zstd frame.
     pub fn open(path: &Path, message_compressed: bool) -> Result<Db3Reader> {
-        let bytes = std::fs::metadata(path).map_err(|e| IngestError::io(path, e))?.len();
+        let bytes = std::fs::metadata(path)
+            .map_err(|e| IngestError::io(path, e))?
+            .len();
         let file_compressed = path.extension().is_some_and(|e| e == "zstd");
         let (db_path, temp) = if file_compressed {
             let (p, t) = decompress_to_temp(path)?;
@@ -78,7 +82,10 @@ impl Db3Reader {
     }
 
     fn sql(&self, e: rusqlite::Error) -> IngestError {
-        IngestError::Sqlite { path: self.path.clone(), source: e }
+        IngestError::Sqlite {
+            path: self.path.clone(),
+            source: e,
+        }
     }
 
     fn connect(&self) -> Result<Connection> {
@@ -87,14 +94,23 @@ impl Db3Reader {
         }
         let mut head = [0u8; 16];
         use std::io::Read;
-        let mut f = std::fs::File::open(&self.db_path).map_err(|e| IngestError::io(&self.path, e))?;
-        let n = f.read(&mut head).map_err(|e| IngestError::io(&self.path, e))?;
+        let mut f =
+            std::fs::File::open(&self.db_path).map_err(|e| IngestError::io(&self.path, e))?;
+        let n = f
+            .read(&mut head)
+            .map_err(|e| IngestError::io(&self.path, e))?;
         if n < 16 || &head != b"SQLite format 3\0" {
-            return Err(IngestError::corrupt(&self.path, Place::Byte(0), "the sqlite3 header `SQLite format 3`"));
+            return Err(IngestError::corrupt(
+                &self.path,
+                Place::Byte(0),
+                "the sqlite3 header `SQLite format 3`",
+            ));
         }
         Connection::open_with_flags(
             uri(&self.db_path),
-            OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_URI | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+            OpenFlags::SQLITE_OPEN_READ_ONLY
+                | OpenFlags::SQLITE_OPEN_URI
+                | OpenFlags::SQLITE_OPEN_NO_MUTEX,
         )
         .map_err(|e| self.sql(e))
     }
@@ -112,7 +128,11 @@ impl Db3Reader {
             .map_err(|e| self.sql(e))?;
         for needed in ["topics", "messages"] {
             if !tables.contains(needed) {
-                return Err(IngestError::corrupt(&self.path, Place::File, format!("a `{needed}` table (a rosbag2 sqlite3 file)")));
+                return Err(IngestError::corrupt(
+                    &self.path,
+                    Place::File,
+                    format!("a `{needed}` table (a rosbag2 sqlite3 file)"),
+                ));
             }
         }
         let mut definitions: HashMap<String, (String, String)> = HashMap::new();
@@ -121,7 +141,13 @@ impl Db3Reader {
                 .prepare("SELECT topic_type, encoding, encoded_message_definition FROM message_definitions")
                 .map_err(|e| self.sql(e))?;
             let rows = s
-                .query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?, r.get::<_, String>(2)?)))
+                .query_map([], |r| {
+                    Ok((
+                        r.get::<_, String>(0)?,
+                        r.get::<_, String>(1)?,
+                        r.get::<_, String>(2)?,
+                    ))
+                })
                 .map_err(|e| self.sql(e))?;
             for row in rows {
                 let (t, enc, text) = row.map_err(|e| self.sql(e))?;
@@ -132,31 +158,57 @@ impl Db3Reader {
             .prepare("SELECT name FROM pragma_table_info('topics')")
             .and_then(|mut s| s.query_map([], |r| r.get::<_, String>(0))?.collect())
             .map_err(|e| self.sql(e))?;
-        let qos = if columns.contains("offered_qos_profiles") { "offered_qos_profiles" } else { "''" };
+        let qos = if columns.contains("offered_qos_profiles") {
+            "offered_qos_profiles"
+        } else {
+            "''"
+        };
         let mut s = conn
-            .prepare(&format!("SELECT id, name, type, serialization_format, {qos} FROM topics ORDER BY id"))
+            .prepare(&format!(
+                "SELECT id, name, type, serialization_format, {qos} FROM topics ORDER BY id"
+            ))
             .map_err(|e| self.sql(e))?;
         let rows = s
             .query_map([], |r| {
-                Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get::<_, String>(2)?, r.get::<_, String>(3)?, r.get::<_, Option<String>>(4)?))
+                Ok((
+                    r.get::<_, i64>(0)?,
+                    r.get::<_, String>(1)?,
+                    r.get::<_, String>(2)?,
+                    r.get::<_, String>(3)?,
+                    r.get::<_, Option<String>>(4)?,
+                ))
             })
             .map_err(|e| self.sql(e))?;
         for row in rows {
             let (id, name, type_text, format, qos) = row.map_err(|e| self.sql(e))?;
-            let type_name = TypeName::parse(&type_text)
-                .ok_or_else(|| IngestError::corrupt(&self.path, Place::Row { table: "topics", id }, format!("a message type for {name}, found `{type_text}`")))?;
+            let type_name = TypeName::parse(&type_text).ok_or_else(|| {
+                IngestError::corrupt(
+                    &self.path,
+                    Place::Row {
+                        table: "topics",
+                        id,
+                    },
+                    format!("a message type for {name}, found `{type_text}`"),
+                )
+            })?;
             let (encoding, dialect) = match format.as_str() {
                 "cdr" => (Encoding::Cdr, Dialect::Ros2),
                 "ros1" => (Encoding::Ros1, Dialect::Ros1),
                 other => {
-                    self.notes.push(format!("topic {name}: serialization format `{other}` is not decoded"));
+                    self.notes.push(format!(
+                        "topic {name}: serialization format `{other}` is not decoded"
+                    ));
                     (Encoding::Cdr, Dialect::Ros2)
                 }
             };
             // Services are stored under `pkg/srv/Name`, their event topics typed `Name_Event`.
             let definition = definitions
                 .get(&type_text)
-                .or_else(|| type_text.strip_suffix("_Event").and_then(|t| definitions.get(t)))
+                .or_else(|| {
+                    type_text
+                        .strip_suffix("_Event")
+                        .and_then(|t| definitions.get(t))
+                })
                 .and_then(|(enc, text)| match enc.as_str() {
                     "ros2msg" => Some((text.clone(), DefinitionFormat::Msg)),
                     "ros2idl" => Some((text.clone(), DefinitionFormat::Idl)),
@@ -167,8 +219,25 @@ impl Db3Reader {
             if let Some(q) = qos.filter(|q| !q.is_empty()) {
                 extra.insert("offered_qos_profiles".into(), q);
             }
-            let id = u32::try_from(id).map_err(|_| IngestError::corrupt(&self.path, Place::Row { table: "topics", id }, "a topic id in 0..2^32"))?;
-            self.connections.push(ConnectionInfo { id, topic: name, type_name, encoding, dialect, definition, extra });
+            let id = u32::try_from(id).map_err(|_| {
+                IngestError::corrupt(
+                    &self.path,
+                    Place::Row {
+                        table: "topics",
+                        id,
+                    },
+                    "a topic id in 0..2^32",
+                )
+            })?;
+            self.connections.push(ConnectionInfo {
+                id,
+                topic: name,
+                type_name,
+                encoding,
+                dialect,
+                definition,
+                extra,
+            });
         }
         Ok(())
     }
@@ -181,9 +250,17 @@ impl Db3Reader {
         let mut block: Option<(i64, i64, u64, u64, usize, u64, BTreeSet<u32>)> = None;
         let mut units = Vec::new();
         let mut ranges = Vec::new();
-        let close = |b: (i64, i64, u64, u64, usize, u64, BTreeSet<u32>), units: &mut Vec<UnitInfo>, ranges: &mut Vec<(i64, i64)>| {
+        let close = |b: (i64, i64, u64, u64, usize, u64, BTreeSet<u32>),
+                     units: &mut Vec<UnitInfo>,
+                     ranges: &mut Vec<(i64, i64)>| {
             let (first, last, lo, hi, n, _, conns) = b;
-            units.push(UnitInfo { start_ns: lo, end_ns: hi, offset: first as u64, count: Some(n as u64), connections: conns.into_iter().collect() });
+            units.push(UnitInfo {
+                start_ns: lo,
+                end_ns: hi,
+                offset: first as u64,
+                count: Some(n as u64),
+                connections: conns.into_iter().collect(),
+            });
             ranges.push((first, last));
         };
         while let Some(row) = rows.next().map_err(|e| self.sql(e))? {
@@ -191,7 +268,16 @@ impl Db3Reader {
             let ts: i64 = row.get(1).map_err(|e| self.sql(e))?;
             let topic: i64 = row.get(2).map_err(|e| self.sql(e))?;
             let len: Option<i64> = row.get(3).map_err(|e| self.sql(e))?;
-            let ts = u64::try_from(ts).map_err(|_| IngestError::corrupt(&self.path, Place::Row { table: "messages", id }, format!("a non-negative timestamp, found {ts}")))?;
+            let ts = u64::try_from(ts).map_err(|_| {
+                IngestError::corrupt(
+                    &self.path,
+                    Place::Row {
+                        table: "messages",
+                        id,
+                    },
+                    format!("a non-negative timestamp, found {ts}"),
+                )
+            })?;
             let topic = u32::try_from(topic).unwrap_or(u32::MAX);
             let len = len.unwrap_or(0).max(0) as u64;
             let b = block.get_or_insert_with(|| (id, id, ts, ts, 0, 0, BTreeSet::new()));
@@ -228,11 +314,22 @@ impl Db3Reader {
             let topic: i64 = row.get(1).map_err(|e| self.sql(e))?;
             let ts: i64 = row.get(2).map_err(|e| self.sql(e))?;
             let data = row.get_ref(3).map_err(|e| self.sql(e))?;
-            let data = data.as_blob_or_null().map_err(|e| self.sql(e.into()))?.unwrap_or_default();
+            let data = data
+                .as_blob_or_null()
+                .map_err(|e| self.sql(e.into()))?
+                .unwrap_or_default();
             let start = bytes.len();
             if self.message_compressed {
-                let out = decompress(Codec::Zstd, data, None)
-                    .map_err(|w| IngestError::corrupt(&self.path, Place::Row { table: "messages", id }, w))?;
+                let out = decompress(Codec::Zstd, data, None).map_err(|w| {
+                    IngestError::corrupt(
+                        &self.path,
+                        Place::Row {
+                            table: "messages",
+                            id,
+                        },
+                        w,
+                    )
+                })?;
                 bytes.extend_from_slice(&out);
             } else {
                 bytes.extend_from_slice(data);
@@ -245,16 +342,28 @@ impl Db3Reader {
                 place: id as u64,
             });
         }
-        Ok(UnitData { bytes: SharedBytes::Owned(Arc::new(bytes)), records })
+        Ok(UnitData {
+            bytes: SharedBytes::Owned(Arc::new(bytes)),
+            records,
+        })
     }
 }
 
 fn decompress_to_temp(path: &Path) -> Result<(PathBuf, tempfile::TempPath)> {
     let src = std::fs::File::open(path).map_err(|e| IngestError::io(path, e))?;
     let mut dec = zstd::stream::read::Decoder::new(src).map_err(|e| IngestError::io(path, e))?;
-    let mut tmp = tempfile::Builder::new().prefix("irispath-db3-").suffix(".db3").tempfile().map_err(|e| IngestError::io(path, e))?;
-    std::io::copy(&mut dec, tmp.as_file_mut())
-        .map_err(|e| IngestError::corrupt(path, Place::File, format!("a zstd-compressed sqlite3 file ({e})")))?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix("irispath-db3-")
+        .suffix(".db3")
+        .tempfile()
+        .map_err(|e| IngestError::io(path, e))?;
+    std::io::copy(&mut dec, tmp.as_file_mut()).map_err(|e| {
+        IngestError::corrupt(
+            path,
+            Place::File,
+            format!("a zstd-compressed sqlite3 file ({e})"),
+        )
+    })?;
     let temp = tmp.into_temp_path();
     Ok((temp.to_path_buf(), temp))
 }
@@ -299,6 +408,9 @@ impl Container for Db3Reader {
     }
 
     fn place_of(&self, _unit: usize, record_place: u64) -> Place {
-        Place::Row { table: "messages", id: record_place as i64 }
+        Place::Row {
+            table: "messages",
+            id: record_place as i64,
+        }
     }
 }

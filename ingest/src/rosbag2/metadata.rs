@@ -89,21 +89,34 @@ impl BagMetadata {
         serde_yaml::from_str::<MetadataFile>(text)
             .map(|m| m.rosbag2_bagfile_information)
             .map_err(|e| {
-                let at = e.location().map(|l| format!("line {}: ", l.line())).unwrap_or_default();
+                let at = e
+                    .location()
+                    .map(|l| format!("line {}: ", l.line()))
+                    .unwrap_or_default();
                 format!("{at}a rosbag2_bagfile_information document ({e})")
             })
     }
 
     /// Whether storage files are zstd-compressed whole (`FILE` mode).
     pub fn file_compressed(&self) -> bool {
-        self.compression_mode.as_deref().is_some_and(|m| m.eq_ignore_ascii_case("file"))
-            && self.compression_format.as_deref().is_some_and(|f| !f.is_empty())
+        self.compression_mode
+            .as_deref()
+            .is_some_and(|m| m.eq_ignore_ascii_case("file"))
+            && self
+                .compression_format
+                .as_deref()
+                .is_some_and(|f| !f.is_empty())
     }
 
     /// Whether each message is zstd-compressed (`MESSAGE` mode).
     pub fn message_compressed(&self) -> bool {
-        self.compression_mode.as_deref().is_some_and(|m| m.eq_ignore_ascii_case("message"))
-            && self.compression_format.as_deref().is_some_and(|f| !f.is_empty())
+        self.compression_mode
+            .as_deref()
+            .is_some_and(|m| m.eq_ignore_ascii_case("message"))
+            && self
+                .compression_format
+                .as_deref()
+                .is_some_and(|f| !f.is_empty())
     }
 }
 
@@ -117,8 +130,12 @@ mod tests {
         let m = BagMetadata::parse(v4).expect("parses");
         assert!(m.message_compressed());
         assert!(!m.file_compressed());
-        assert_eq!(m.topics_with_message_count[0].topic_metadata.type_name, "std_msgs/msg/String");
-        let err = BagMetadata::parse("rosbag2_bagfile_information:\n  version: x\n").expect_err("bad");
+        assert_eq!(
+            m.topics_with_message_count[0].topic_metadata.type_name,
+            "std_msgs/msg/String"
+        );
+        let err =
+            BagMetadata::parse("rosbag2_bagfile_information:\n  version: x\n").expect_err("bad");
         assert!(err.starts_with("line 2"), "{err}");
     }
 }

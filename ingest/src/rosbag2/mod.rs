@@ -9,4 +9,4 @@ mod writer;
 pub use db3::Db3Reader;
 pub use folder::open_folder;
 pub use metadata::{BagMetadata, TopicMetadata, TopicWithCount};
-
+pub use writer::{Rosbag2Storage, Rosbag2Writer};
