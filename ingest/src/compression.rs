@@ -38,17 +38,11 @@ pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8
             "an uncompressed size below {MAX_DECOMPRESSED} bytes, found {limit}"
         ));
     }
-    // Start from a modest guess; growth follows what actually decompresses.
-    let guess = (data.len() as u64)
-        .saturating_mul(4)
-        .min(limit)
-        .min(64 << 20) as usize;
+    // Start no larger than the input; growth follows what actually decompresses.
+    let guess = (data.len() as u64).min(limit) as usize;
     let mut out = Vec::with_capacity(guess);
     let read = |r: &mut dyn Read, out: &mut Vec<u8>| -> Result<(), String> {
-        r.take(limit + 1)
-            .read_to_end(out)
-            .map(|_| ())
-            .map_err(|e| format!("valid {} data ({e})", codec.name()))
+        read_bounded(r, out, limit).map_err(|e| format!("valid {} data ({e})", codec.name()))
     };
     match codec {
         Codec::None => out.extend_from_slice(data),
@@ -80,6 +74,36 @@ pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8
     Ok(out)
 }
 
+/// Reads to the end, growing `out` by doubling but never past `limit + 1` bytes of capacity
+/// (`read_to_end` would double past a claimed size).
+fn read_bounded(r: &mut dyn Read, out: &mut Vec<u8>, limit: u64) -> std::io::Result<()> {
+    let cap_limit = usize::try_from(limit.saturating_add(1)).unwrap_or(usize::MAX);
+    loop {
+        if out.len() == out.capacity() {
+            if out.len() >= cap_limit {
+                return Ok(());
+            }
+            let want = (out.capacity().max(4096) * 2).min(cap_limit);
+            out.reserve_exact(want - out.len());
+        }
+        let len = out.len();
+        let spare = out.capacity() - len;
+        out.resize(len + spare, 0);
+        match r.read(&mut out[len..]) {
+            Ok(0) => {
+                out.truncate(len);
+                return Ok(());
+            }
+            Ok(n) => out.truncate(len + n),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => out.truncate(len),
+            Err(e) => {
+                out.truncate(len);
+                return Err(e);
+            }
+        }
+    }
+}
+
 /// Compresses with fixed settings (deterministic output).
 pub fn compress(codec: Codec, data: &[u8]) -> std::io::Result<Vec<u8>> {
     use std::io::Write;
@@ -91,7 +115,9 @@ pub fn compress(codec: Codec, data: &[u8]) -> std::io::Result<Vec<u8>> {
             enc.finish()?
         }
         Codec::Lz4 => {
-            let mut enc = lz4_flex::frame::FrameEncoder::new(Vec::new());
+            // With a content checksum, so damage inside a chunk is detected by every reader.
+            let info = lz4_flex::frame::FrameInfo::new().content_checksum(true);
+            let mut enc = lz4_flex::frame::FrameEncoder::with_frame_info(info, Vec::new());
             enc.write_all(data)?;
             enc.finish().map_err(std::io::Error::other)?
         }
@@ -120,7 +146,7 @@ mod tests {
                 let mut bad = packed.clone();
                 let mid = bad.len() / 2;
                 bad[mid] ^= 0xff;
-                bad.truncate(bad.len() - 3);
+                bad.truncate(bad.len() * 3 / 4);
                 assert!(
                     decompress(codec, &bad, Some(data.len() as u64)).is_err(),
                     "{codec:?}"

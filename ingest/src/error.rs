@@ -10,6 +10,8 @@ use std::path::PathBuf;
 pub enum Place {
     /// A byte offset in the file.
     Byte(u64),
+    /// The chunk record that starts at this byte.
+    Chunk(u64),
     /// A byte offset inside the (decompressed) data of the chunk that starts at `chunk`.
     InChunk { chunk: u64, offset: u64 },
     /// A row of a sqlite3 table.
@@ -24,6 +26,7 @@ impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Place::Byte(b) => write!(f, "byte {b}"),
+            Place::Chunk(b) => write!(f, "chunk at byte {b}"),
             Place::InChunk { chunk, offset } => {
                 write!(f, "chunk at byte {chunk}, byte {offset} of its data")
             }

@@ -13,6 +13,7 @@ pub mod msgdef;
 pub mod recording;
 pub mod role;
 pub mod rosbag2;
+pub mod writer;
 
 pub use error::{IngestError, Place, Result};
 pub use recording::{Loss, Message, OpenOptions, Recording};

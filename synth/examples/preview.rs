@@ -21,6 +21,16 @@ fn main() {
         .iter()
         .find(|s| s.sensor == SensorId::Ir && s.stamp_ns >= stamp)
         .unwrap();
+    if let Ok(n) = std::env::var("REPEAT") {
+        let n: usize = n.parse().unwrap();
+        let _ = sc.render(rgb);
+        let t0 = std::time::Instant::now();
+        for _ in 0..n {
+            let _ = sc.render(rgb);
+        }
+        eprintln!("rgb x{n}: {:?} per frame", t0.elapsed() / n as u32);
+        return;
+    }
     for (s, name) in [(rgb, "rgb"), (ir, "ir")] {
         let t0 = std::time::Instant::now();
         let d = sc.render(s);

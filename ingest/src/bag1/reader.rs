@@ -123,6 +123,10 @@ impl Bag1Reader {
         &self.losses
     }
 
+    fn chunk_corrupt(&self, at: u64, what: impl Into<String>) -> IngestError {
+        IngestError::corrupt(&self.path, Place::Chunk(at), what)
+    }
+
     fn corrupt(&self, at: u64, what: impl Into<String>) -> IngestError {
         IngestError::corrupt(&self.path, Place::Byte(at), what)
     }
@@ -253,7 +257,7 @@ impl Bag1Reader {
         let bytes = match head.codec {
             Codec::None => {
                 if raw.len() as u64 != head.size {
-                    return Err(self.corrupt(
+                    return Err(self.chunk_corrupt(
                         pos as u64,
                         format!(
                             "an uncompressed chunk of {} bytes, found {}",
@@ -270,7 +274,7 @@ impl Bag1Reader {
             }
             codec => {
                 let out = decompress(codec, raw, Some(head.size))
-                    .map_err(|w| self.corrupt(pos as u64, w))?;
+                    .map_err(|w| self.chunk_corrupt(pos as u64, w))?;
                 SharedBytes::Owned(Arc::new(out))
             }
         };

@@ -69,12 +69,14 @@ pub fn decode<'a>(
                 0x01 => (false, 8), // CDR_LE
                 0x06 => (true, 4),  // PLAIN_CDR2_BE
                 0x07 => (false, 4), // PLAIN_CDR2_LE
-                other => return Err(DecodeError::at(
-                    1,
-                    format!(
+                other => {
+                    return Err(DecodeError::at(
+                        1,
+                        format!(
                         "a plain CDR encapsulation (0x00, 0x01, 0x06, 0x07), found {other:#04x}"
                     ),
-                )),
+                    ))
+                }
             };
             if header[0] != 0 {
                 return Err(DecodeError::at(

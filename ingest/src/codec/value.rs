@@ -92,6 +92,16 @@ impl<'a> PrimSlice<'a> {
         }
     }
 
+    /// Owned bytes as a uint8 array (for writers).
+    pub fn from_u8_vec(values: Vec<u8>) -> PrimSlice<'static> {
+        PrimSlice {
+            prim: Prim::U8,
+            count: values.len(),
+            bytes: Cow::Owned(values),
+            big_endian: false,
+        }
+    }
+
     /// Borrowed bytes as a uint8 array (for writers).
     pub fn from_u8s(values: &'a [u8]) -> PrimSlice<'a> {
         PrimSlice {

@@ -227,6 +227,10 @@ impl McapReader {
         Ok((r, losses))
     }
 
+    fn chunk_corrupt(&self, at: u64, what: impl Into<String>) -> IngestError {
+        IngestError::corrupt(&self.path, Place::Chunk(at), what)
+    }
+
     fn corrupt(&self, at: u64, what: impl Into<String>) -> IngestError {
         IngestError::corrupt(&self.path, Place::Byte(at), what)
     }
@@ -340,10 +344,11 @@ impl McapReader {
     /// The decompressed, CRC-checked records of the chunk at `offset`.
     fn chunk_data(&self, offset: usize) -> Result<SharedBytes> {
         let buf: &[u8] = &self.map;
-        let (_, start, end) = frame(buf, offset).map_err(|w| self.corrupt(offset as u64, w))?;
+        let (_, start, end) =
+            frame(buf, offset).map_err(|w| self.chunk_corrupt(offset as u64, w))?;
         let (header, data) = match mcap::read::parse_record(op::CHUNK, &buf[start..end]) {
             Ok(Record::Chunk { header, data }) => (header, data),
-            _ => return Err(self.corrupt(offset as u64, "a chunk record")),
+            _ => return Err(self.chunk_corrupt(offset as u64, "a chunk record")),
         };
         let codec = match header.compression.as_str() {
             "" | "none" => Codec::None,
@@ -360,7 +365,7 @@ impl McapReader {
             Codec::None => {
                 let data_start = end - data.len();
                 if data.len() as u64 != header.uncompressed_size {
-                    return Err(self.corrupt(
+                    return Err(self.chunk_corrupt(
                         offset as u64,
                         format!(
                             "an uncompressed chunk of {} bytes, found {}",
@@ -377,13 +382,13 @@ impl McapReader {
             }
             c => SharedBytes::Owned(Arc::new(
                 decompress(c, &data, Some(header.uncompressed_size))
-                    .map_err(|w| self.corrupt(offset as u64, w))?,
+                    .map_err(|w| self.chunk_corrupt(offset as u64, w))?,
             )),
         };
         if header.uncompressed_crc != 0 {
             let crc = crc32fast::hash(&bytes);
             if crc != header.uncompressed_crc {
-                return Err(self.corrupt(
+                return Err(self.chunk_corrupt(
                     offset as u64,
                     format!(
                         "chunk CRC {:#010x}, computed {crc:#010x} (the chunk is damaged)",

@@ -129,13 +129,6 @@ impl Rosbag2Writer {
         self.tmp_dir.join(&self.file_name)
     }
 
-    fn sql(&self, e: rusqlite::Error) -> IngestError {
-        IngestError::Sqlite {
-            path: self.db_path(),
-            source: e,
-        }
-    }
-
     /// Declares a topic (CDR); `transient_local` for latched topics such as /tf_static.
     pub fn add_topic(
         &mut self,

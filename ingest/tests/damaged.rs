@@ -1,0 +1,465 @@
+//! The corpus of damaged inputs: each case builds a valid recording, damages it one way, and
+//! asserts the exact error it must give (file, place, what was expected), that nothing
+//! panics, and that no single allocation exceeds the file's size.
+
+use irispath_ingest::bag1::{Bag1Compression, Bag1Writer};
+use irispath_ingest::codec::{encode, Encoding, PrimSlice, Value};
+use irispath_ingest::inspect::inspect;
+use irispath_ingest::mcapfile::{McapCompression, McapWriter};
+use irispath_ingest::msgdef::{Dialect, Registry, Schema, TypeName};
+use irispath_ingest::{OpenOptions, Recording};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Records the largest single allocation, so cases can assert it stays below the file size.
+struct Largest;
+static LARGEST: AtomicUsize = AtomicUsize::new(0);
+unsafe impl GlobalAlloc for Largest {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        LARGEST.fetch_max(l.size(), Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        LARGEST.fetch_max(n, Ordering::Relaxed);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+#[global_allocator]
+static ALLOC: Largest = Largest;
+/// The allocator is process-wide: cases run one at a time so measurements do not mix.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+fn schema(name: &str, d: Dialect) -> Schema {
+    Schema::compile(
+        &TypeName::parse(name).expect("name"),
+        &[],
+        &Registry::bundled(),
+        d,
+    )
+    .expect("compiles")
+}
+
+fn string_msg(i: usize) -> Value<'static> {
+    Value::Struct(vec![Value::String(Cow::Owned(format!(
+        "message number {i} with some padding text"
+    )))])
+}
+
+fn image_msg(i: u32, d: Dialect) -> Value<'static> {
+    let header = match d {
+        Dialect::Ros1 => Value::Struct(vec![
+            Value::U32(i),
+            Value::Time {
+                sec: 100 + i,
+                nsec: 0,
+            },
+            Value::String("cam".into()),
+        ]),
+        Dialect::Ros2 => Value::Struct(vec![
+            Value::Struct(vec![Value::I32(100 + i as i32), Value::U32(0)]),
+            Value::String("cam".into()),
+        ]),
+    };
+    let pixels: Vec<u8> = (0..32 * 24 * 3)
+        .map(|p| ((p as u32 * 7 + i) % 251) as u8)
+        .collect();
+    Value::Struct(vec![
+        header,
+        Value::U32(24),
+        Value::U32(32),
+        Value::String("rgb8".into()),
+        Value::U8(0),
+        Value::U32(96),
+        Value::Prims(PrimSlice::from_u8_vec(pixels)),
+    ])
+}
+
+const MESSAGES: usize = 120;
+/// libbz2's decoder state for 900 kB blocks (4 bytes per block byte).
+const BZ2_WORKING_MEMORY: usize = 3_600_000;
+
+/// A ROS1 bag with /chatter and /image, several chunks.
+fn ros1_bag(dir: &Path, compression: Bag1Compression) -> PathBuf {
+    let path = dir.join(format!("valid-{compression:?}.bag"));
+    let mut w = Bag1Writer::create(&path, compression)
+        .expect("create")
+        .with_chunk_bytes(16 * 1024);
+    let s = schema("std_msgs/String", Dialect::Ros1);
+    let img = schema("sensor_msgs/Image", Dialect::Ros1);
+    let c = w.add_connection("/chatter", &s, "/test", false);
+    let m = w.add_connection("/image", &img, "/test", false);
+    for i in 0..MESSAGES {
+        let t = 1_000_000_000 + i as u64 * 10_000_000;
+        w.write(
+            c,
+            t,
+            &encode(&s, &string_msg(i), Encoding::Ros1).expect("enc"),
+        )
+        .expect("write");
+        w.write(
+            m,
+            t + 1,
+            &encode(&img, &image_msg(i as u32, Dialect::Ros1), Encoding::Ros1).expect("enc"),
+        )
+        .expect("write");
+    }
+    w.finish().expect("finish")
+}
+
+/// A plain MCAP file (zstd chunks, CDR).
+fn mcap_file(dir: &Path) -> PathBuf {
+    let path = dir.join("valid.mcap");
+    let mut w = McapWriter::create(&path, Encoding::Cdr, McapCompression::Zstd).expect("create");
+    let s = schema("std_msgs/msg/String", Dialect::Ros2);
+    let img = schema("sensor_msgs/msg/Image", Dialect::Ros2);
+    let c = w
+        .add_channel("/chatter", &s, &BTreeMap::new())
+        .expect("channel");
+    let m = w
+        .add_channel("/image", &img, &BTreeMap::new())
+        .expect("channel");
+    for i in 0..MESSAGES * 30 {
+        let t = 1_000_000_000 + i as u64 * 10_000_000;
+        w.write(
+            c,
+            t,
+            &encode(&s, &string_msg(i), Encoding::Cdr).expect("enc"),
+        )
+        .expect("write");
+        w.write(
+            m,
+            t + 1,
+            &encode(&img, &image_msg(i as u32, Dialect::Ros2), Encoding::Cdr).expect("enc"),
+        )
+        .expect("write");
+    }
+    w.finish().expect("finish")
+}
+
+fn open(p: &Path, salvage: bool) -> Result<Recording, String> {
+    Recording::open(
+        &[p.to_path_buf()],
+        &OpenOptions {
+            salvage,
+            msg_paths: Vec::new(),
+        },
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// Opens and verifies; the error (open or read) as text, or the report.
+fn verify(p: &Path, salvage: bool) -> Result<irispath_ingest::inspect::InspectReport, String> {
+    let rec = open(p, salvage)?;
+    inspect(&rec, true).map_err(|e| e.to_string())
+}
+
+fn damaged(src: &Path, name: &str, f: impl FnOnce(&mut Vec<u8>)) -> PathBuf {
+    let mut bytes = std::fs::read(src).expect("read");
+    f(&mut bytes);
+    let out = src.with_file_name(name);
+    std::fs::write(&out, bytes).expect("write");
+    out
+}
+
+fn find(hay: &[u8], needle: &[u8], from: usize) -> usize {
+    hay[from..]
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .map(|p| p + from)
+        .expect("pattern present")
+}
+
+/// Runs `f` and asserts no single allocation in it exceeded `limit` bytes.
+fn bounded<T>(limit: usize, f: impl FnOnce() -> T) -> T {
+    LARGEST.store(0, Ordering::Relaxed);
+    let out = f();
+    let largest = LARGEST.load(Ordering::Relaxed);
+    assert!(
+        largest <= limit,
+        "an allocation of {largest} bytes, more than the file's {limit}"
+    );
+    out
+}
+
+fn assert_err(r: Result<impl std::fmt::Debug, String>, parts: &[&str]) -> String {
+    let e = r.expect_err("the damage must be reported");
+    for p in parts {
+        assert!(e.contains(p), "error `{e}` lacks `{p}`");
+    }
+    e
+}
+
+#[test]
+fn truncated_ros1_bag_names_the_place_and_salvage_keeps_intact_chunks() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = ros1_bag(dir.path(), Bag1Compression::None);
+    let len = std::fs::metadata(&valid).expect("meta").len() as usize;
+    let cut = damaged(&valid, "truncated.bag", |b| b.truncate(len * 6 / 10));
+    bounded(len, || {
+        assert_err(
+            verify(&cut, false),
+            &["truncated.bag", "byte ", "the file ends inside a record"],
+        )
+    });
+    let report = bounded(len, || verify(&cut, true)).expect("salvage reads what is intact");
+    assert_eq!(report.lost.len(), 1, "{:?}", report.lost);
+    assert!(
+        report.message_count > 0 && report.message_count < 2 * MESSAGES as u64,
+        "{}",
+        report.message_count
+    );
+    assert_eq!(report.decode_errors(), 0);
+}
+
+#[test]
+fn bag_without_index_is_read_by_scanning() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = ros1_bag(dir.path(), Bag1Compression::Lz4);
+    let bytes = std::fs::read(&valid).expect("read");
+    let index = find(&bytes, b"index_pos=", 0) + "index_pos=".len();
+    let index_pos =
+        u64::from_le_bytes(bytes[index..index + 8].try_into().expect("8 bytes")) as usize;
+    // A killed `rosbag record`: index position never written, index records never appended.
+    let killed = damaged(&valid, "killed.bag", |b| {
+        b[index..index + 8].copy_from_slice(&0u64.to_le_bytes());
+        b.truncate(index_pos);
+    });
+    let report = verify(&killed, false).expect("scanned");
+    assert_eq!(report.message_count, 2 * MESSAGES as u64);
+    assert_eq!(report.decode_errors(), 0);
+    assert!(
+        report.files[0]
+            .notes
+            .iter()
+            .any(|n| n.contains("indexed by scanning")),
+        "{:?}",
+        report.files[0].notes
+    );
+}
+
+#[test]
+fn flipped_byte_in_a_bz2_chunk() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = ros1_bag(dir.path(), Bag1Compression::Bz2);
+    let len = std::fs::metadata(&valid).expect("meta").len() as usize;
+    let bytes = std::fs::read(&valid).expect("read");
+    let chunk = find(&bytes, b"compression=bz2", 0);
+    let data = find(&bytes, b"BZh", chunk);
+    let bad = damaged(&valid, "flipped.bag", |b| b[data + 200] ^= 0x5a);
+    // bzip2 needs 3.6 MB of working memory for a level-9 stream whatever the input; beyond
+    // that nothing grows with the damage.
+    bounded(len.max(BZ2_WORKING_MEMORY), || {
+        assert_err(
+            verify(&bad, false),
+            &["flipped.bag", "chunk", "bz2", "topic /chatter, /image"],
+        )
+    });
+    let report = verify(&bad, true).expect("salvage");
+    assert_eq!(report.lost.len(), 1);
+    assert!(
+        report.lost_records > 0,
+        "the chunk info says how many records the chunk held"
+    );
+    assert_eq!(
+        report.message_count + report.lost_records,
+        2 * MESSAGES as u64
+    );
+}
+
+#[test]
+fn bad_lz4_data_and_an_absurd_chunk_size() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = ros1_bag(dir.path(), Bag1Compression::Lz4);
+    let len = std::fs::metadata(&valid).expect("meta").len() as usize;
+    let bytes = std::fs::read(&valid).expect("read");
+    let chunk = find(&bytes, b"compression=lz4", 0);
+    let frame = find(&bytes, &[0x04, 0x22, 0x4d, 0x18], chunk);
+    let bad = damaged(&valid, "badlz4.bag", |b| {
+        b[frame + 40..frame + 80].fill(0xff)
+    });
+    assert_err(verify(&bad, false), &["badlz4.bag", "chunk at byte", "lz4"]);
+    let size = find(&bytes, b"size=", chunk) + 5;
+    let absurd = damaged(&valid, "absurd-size.bag", |b| {
+        b[size..size + 4].copy_from_slice(&u32::MAX.to_le_bytes())
+    });
+    // The claim of 4 GiB is never allocated: growth follows the real output.
+    bounded(len.max(64 * 1024), || {
+        assert_err(
+            verify(&absurd, false),
+            &["absurd-size.bag", "expands to 4294967295 bytes"],
+        )
+    });
+}
+
+#[test]
+fn wrong_magic_and_empty_files() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = ros1_bag(dir.path(), Bag1Compression::None);
+    let old = damaged(&valid, "v12.bag", |b| {
+        b[..13].copy_from_slice(b"#ROSBAG V1.2\n")
+    });
+    assert_err(verify(&old, false), &["v12.bag", "unsupported", "V1.2"]);
+    let junk = damaged(&valid, "junk.bag", |b| b[..8].copy_from_slice(b"NOTABAG!"));
+    assert_err(
+        verify(&junk, false),
+        &["junk.bag", "byte 0", "expected a recording"],
+    );
+    let empty = damaged(&valid, "empty.bag", |b| b.clear());
+    assert_err(verify(&empty, false), &["empty.bag", "empty file"]);
+    let mcap = mcap_file(dir.path());
+    let bad = damaged(&mcap, "badmagic.mcap", |b| {
+        b[..4].copy_from_slice(b"\x89XXX")
+    });
+    assert_err(verify(&bad, false), &["badmagic.mcap", "byte 0"]);
+}
+
+#[test]
+fn absurd_record_header_length_inside_a_chunk() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = ros1_bag(dir.path(), Bag1Compression::None);
+    let len = std::fs::metadata(&valid).expect("meta").len() as usize;
+    let bytes = std::fs::read(&valid).expect("read");
+    let chunk = find(&bytes, b"compression=none", 0);
+    // The first record inside the chunk data: its header length becomes 2^32 - 1.
+    let data = find(&bytes, b"size=", chunk) + 5 + 4 + 4;
+    let bad = damaged(&valid, "absurd-header.bag", |b| {
+        b[data..data + 4].copy_from_slice(&u32::MAX.to_le_bytes())
+    });
+    bounded(len, || {
+        assert_err(
+            verify(&bad, false),
+            &[
+                "absurd-header.bag",
+                "chunk at byte",
+                "byte 0 of its data",
+                "record header of 4294967295 bytes",
+            ],
+        )
+    });
+}
+
+#[test]
+fn definition_that_does_not_match_the_payload() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("mismatch.bag");
+    let mut w = Bag1Writer::create(&path, Bag1Compression::None).expect("create");
+    // Declared as std_msgs/Header-less Int64, written as String payloads.
+    let int = schema("std_msgs/Int64", Dialect::Ros1);
+    let s = schema("std_msgs/String", Dialect::Ros1);
+    let c = w.add_connection("/chatter", &int, "/test", false);
+    for i in 0..5 {
+        w.write(
+            c,
+            1_000 + i,
+            &encode(&s, &string_msg(i as usize), Encoding::Ros1).expect("enc"),
+        )
+        .expect("write");
+    }
+    w.finish().expect("finish");
+    let report = verify(&path, false).expect("the file is intact");
+    assert_eq!(report.decode_errors(), 5);
+    let err = &report.topics[0].errors[0];
+    assert!(
+        err.contains("definition does not match the payload") && err.contains("chunk at byte"),
+        "{err}"
+    );
+}
+
+#[test]
+fn absurd_array_length_is_rejected_before_allocating() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = ros1_bag(dir.path(), Bag1Compression::None);
+    let len = std::fs::metadata(&valid).expect("meta").len() as usize;
+    let bytes = std::fs::read(&valid).expect("read");
+    // The image data length (u32 before 2304 pixel bytes): 96 = step, then the length.
+    let step = find(&bytes, &[b'r', b'g', b'b', b'8', 0, 96, 0, 0, 0], 0) + 9;
+    let bad = damaged(&valid, "absurd-array.bag", |b| {
+        b[step..step + 4].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes())
+    });
+    let report = bounded(len, || verify(&bad, false)).expect("structure intact");
+    let image = report
+        .topics
+        .iter()
+        .find(|t| t.topic == "/image")
+        .expect("image topic");
+    assert_eq!(image.decode_errors, Some(1));
+    assert!(
+        image.errors[0].contains("field data")
+            && image.errors[0].contains("found a length of 4294967280"),
+        "{}",
+        image.errors[0]
+    );
+}
+
+#[test]
+fn mcap_flipped_chunk_byte_and_truncation() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = mcap_file(dir.path());
+    let len = std::fs::metadata(&valid).expect("meta").len() as usize;
+    let bytes = std::fs::read(&valid).expect("read");
+    let zstd = find(&bytes, &[0x28, 0xb5, 0x2f, 0xfd], 8);
+    let bad = damaged(&valid, "flipped.mcap", |b| b[zstd + 300] ^= 0x01);
+    // Intact chunks legitimately decompress to up to the writer's 4 MiB chunk size.
+    bounded(len.max(5 << 20), || {
+        assert_err(verify(&bad, false), &["flipped.mcap", "chunk at byte"])
+    });
+    let cut = damaged(&valid, "cut.mcap", |b| b.truncate(len / 2));
+    assert_err(verify(&cut, false), &["cut.mcap", "truncated?"]);
+    let report = verify(&cut, true).expect("salvage");
+    assert_eq!(report.lost.len(), 1);
+    assert!(report.message_count > 0);
+    assert_eq!(report.decode_errors(), 0);
+}
+
+#[test]
+fn damaged_sqlite_file_names_the_file() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let bag = dir.path().join("r2");
+    let mut w = irispath_ingest::writer::RecordingWriter::create(
+        &bag,
+        irispath_ingest::writer::OutputFormat::Ros2Db3,
+    )
+    .expect("create");
+    let t = w
+        .add_topic(
+            "/chatter",
+            &TypeName::parse("std_msgs/msg/String").expect("n"),
+            false,
+        )
+        .expect("topic");
+    for i in 0..500 {
+        w.write(&t, 1_000 + i, &string_msg(i as usize))
+            .expect("write");
+    }
+    w.finish().expect("finish");
+    let db = bag.join("r2_0.db3");
+    let len = std::fs::metadata(&db).expect("meta").len() as usize;
+    // Overwrite the b-tree pages after the first (schema) page.
+    let mut bytes = std::fs::read(&db).expect("read");
+    bytes[4096..len]
+        .iter_mut()
+        .step_by(7)
+        .for_each(|b| *b ^= 0xa5);
+    std::fs::write(&db, bytes).expect("write");
+    assert_err(verify(&bag, false), &["r2_0.db3", "sqlite3"]);
+}
