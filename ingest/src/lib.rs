@@ -13,6 +13,7 @@ pub mod msgdef;
 pub mod recording;
 pub mod role;
 pub mod rosbag2;
+pub mod views;
 pub mod writer;
 
 pub use error::{IngestError, Place, Result};

@@ -227,6 +227,19 @@ impl<'a> Value<'a> {
         }
     }
 
+    /// The bytes of a uint8 (or int8) array when they borrow the payload (always the case for
+    /// decoded messages), with the payload's lifetime.
+    pub fn payload_bytes(&self) -> Option<&'a [u8]> {
+        match self {
+            Value::Prims(PrimSlice {
+                prim: Prim::U8 | Prim::I8 | Prim::Bool,
+                bytes: Cow::Borrowed(b),
+                ..
+            }) => Some(b),
+            _ => None,
+        }
+    }
+
     /// The fields of a struct.
     pub fn as_struct(&self) -> Option<&[Value<'a>]> {
         match self {
