@@ -4,6 +4,7 @@
 
 mod commands;
 mod exit;
+mod progress;
 mod text;
 
 use clap::{Parser, Subcommand};
