@@ -40,6 +40,9 @@ pub fn inspect_report(r: &InspectReport) -> String {
         for n in &f.notes {
             let _ = writeln!(s, "  note: {n}");
         }
+        for e in &f.integrity_errors {
+            let _ = writeln!(s, "  error: {e}");
+        }
     }
     let _ = writeln!(
         s,

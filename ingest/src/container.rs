@@ -122,6 +122,11 @@ pub trait Container: Send + Sync {
     fn units(&self) -> &[UnitInfo];
     /// Reads (and decompresses, verifying checksums where the format has them) one unit.
     fn load_unit(&self, unit: usize) -> Result<UnitData>;
+    /// File-level checks of `--verify` beyond what reading the units checks (whole-file CRCs,
+    /// database integrity); each problem as text naming its place.
+    fn verify_integrity(&self) -> Vec<String> {
+        Vec::new()
+    }
     /// Where unit `unit`'s record offsets point (for messages): the chunk's file offset.
     fn place_of(&self, unit: usize, record_place: u64) -> crate::error::Place;
 }

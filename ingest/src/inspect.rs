@@ -58,6 +58,9 @@ pub struct FileReport {
     pub end_ns: Option<u64>,
     pub duration_s: f64,
     pub notes: Vec<String>,
+    /// Whole-file checks of `--verify` that failed (data/summary CRCs, database integrity).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub integrity_errors: Vec<String>,
 }
 
 #[derive(Clone, Default)]
@@ -222,6 +225,11 @@ pub fn inspect(rec: &Recording, verify: bool) -> Result<InspectReport> {
             end_ns: s.last,
             duration_s: seconds(s.first, s.last),
             notes: sum.notes,
+            integrity_errors: if verify {
+                f.verify_integrity()
+            } else {
+                Vec::new()
+            },
         });
     }
     let start_ns = topic_reports.iter().filter_map(|t| t.first_ns).min();
@@ -244,5 +252,15 @@ impl InspectReport {
     /// Total decode errors (0 when not verified).
     pub fn decode_errors(&self) -> u64 {
         self.topics.iter().filter_map(|t| t.decode_errors).sum()
+    }
+
+    /// Everything verification found: decode errors plus failed whole-file checks.
+    pub fn problems(&self) -> u64 {
+        self.decode_errors()
+            + self
+                .files
+                .iter()
+                .map(|f| f.integrity_errors.len() as u64)
+                .sum::<u64>()
     }
 }

@@ -463,3 +463,41 @@ fn damaged_sqlite_file_names_the_file() {
     std::fs::write(&db, bytes).expect("write");
     assert_err(verify(&bag, false), &["r2_0.db3", "sqlite3"]);
 }
+
+#[test]
+fn mcap_summary_and_data_section_crcs_are_checked() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = mcap_file(dir.path());
+    let report = verify(&valid, false).expect("valid");
+    assert_eq!(report.problems(), 0);
+    let bytes = std::fs::read(&valid).expect("read");
+    // The footer (op 0x02, length 20) before the closing magic names the summary start.
+    let footer = bytes.len() - 8 - 29;
+    assert_eq!(bytes[footer], 0x02);
+    let summary =
+        u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().expect("8")) as usize;
+    let bad = damaged(&valid, "summary.mcap", |b| b[summary + 20] ^= 0x10);
+    let report = verify(&bad, false).expect("the data section is intact");
+    assert_eq!(report.decode_errors(), 0);
+    let errors = &report.files[0].integrity_errors;
+    assert!(
+        errors.len() == 1
+            && errors[0].contains("summary section CRC")
+            && errors[0].contains("summary.mcap"),
+        "{errors:?}"
+    );
+    // The data-end record (op 0x0f) just before the summary holds the data section CRC.
+    let data_end = summary - 13;
+    assert_eq!(bytes[data_end], 0x0f);
+    let bad = damaged(&valid, "dataend.mcap", |b| b[data_end + 9] ^= 0x01);
+    let report = verify(&bad, false).expect("readable");
+    assert!(
+        report.files[0]
+            .integrity_errors
+            .iter()
+            .any(|e| e.contains("data section CRC")),
+        "{:?}",
+        report.files[0].integrity_errors
+    );
+}

@@ -19,6 +19,7 @@ import sys
 
 import numpy as np
 from rosbags.highlevel import AnyReader
+from peerlib import idl_sections
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 
@@ -68,11 +69,15 @@ def dump_mcap(path, store, limit, out):
                 continue
             seen[channel.topic] = seen.get(channel.topic, 0) + 1
             name = schema.name if schema else ''
+            if name.count('/') == 1:
+                name = name.replace('/', '/msg/', 1)  # ros1msg schemas name types pkg/Name
             try:
                 if name not in registered:
                     text = schema.data.decode()
                     if schema.encoding == 'ros2idl':
-                        types = get_types_from_idl(text)
+                        types = {}
+                        for section in idl_sections(text):
+                            types.update(get_types_from_idl(section))
                     else:
                         types = get_types_from_msg(text, name)
                     typestore.register(types)

@@ -15,6 +15,7 @@ import sys
 import numpy as np
 from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
+from peerlib import idl_sections
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 CUSTOM = """
@@ -125,6 +126,95 @@ def write_ros2(path, plugin):
             w.write(conns[topic], t, ts.serialize_cdr(msg, typ))
 
 
+IDL = """// generated in the style of rosidl_adapter
+module irispath_test {
+  module msg {
+    module Probe_Constants {
+      const uint8 MODE_A = 1;
+      const string NAME = "probe";
+    };
+    typedef double double__3[3];
+    @verbatim (language="comment", text=
+      "A probe of the IDL subset rosidl generates.")
+    struct Probe {
+      octet o;
+      boolean b;
+      int16 s;
+      @default (value=7)
+      uint64 big;
+      double d;
+      string text;
+      string<8> short_text;
+      sequence<float> floats;
+      sequence<int32, 4> few;
+      double__3 triple;
+      irispath_test::msg::Leaf leaf;
+      sequence<irispath_test::msg::Leaf> leaves;
+    };
+  };
+};
+================================================================================
+IDL: irispath_test/msg/Leaf
+module irispath_test {
+  module msg {
+    struct Leaf {
+      uint8 k;
+      double v;
+    };
+  };
+};
+"""
+
+
+def write_mcap_variants(out):
+    """Plain MCAP files rosbags cannot write itself: ros2idl schemas, big-endian CDR, and ROS1
+    encoding with ros1msg schemas (written with the mcap library, serialised by rosbags)."""
+    from mcap.writer import Writer as McapWriter
+    from rosbags.typesys import get_types_from_idl
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    for section in reversed(idl_sections(IDL)):
+        ts.register(get_types_from_idl(section))
+    Probe, Leaf = ts.types['irispath_test/msg/Probe'], ts.types['irispath_test/msg/Leaf']
+    with open(out / 'idl.mcap', 'wb') as f:
+        w = McapWriter(f)
+        w.start(profile='ros2', library='rosbags_write.py')
+        sid = w.register_schema(name='irispath_test/msg/Probe', encoding='ros2idl', data=IDL.encode())
+        cid = w.register_channel(topic='/probe', message_encoding='cdr', schema_id=sid)
+        for i in range(6):
+            msg = Probe(o=i, b=bool(i % 2), s=-i, big=2**40 + i, d=i / 3, text='t' * i, short_text='ab',
+                        floats=np.arange(i, dtype=np.float32) / 4, few=np.arange(i % 5, dtype=np.int32),
+                        triple=np.array([1.0, -1.0, i]), leaf=Leaf(k=i, v=-i / 7),
+                        leaves=[Leaf(k=j, v=j * 0.25) for j in range(i % 3)])
+            w.add_message(channel_id=cid, log_time=1000 + i, publish_time=1000 + i, data=ts.serialize_cdr(msg, 'irispath_test/msg/Probe'))
+        w.finish()
+
+    ts = typestore(False)
+    with open(out / 'big-endian.mcap', 'wb') as f:
+        w = McapWriter(f)
+        w.start(profile='ros2', library='rosbags_write.py')
+        ids = {}
+        for topic, typ, t, msg in messages(ts, False):
+            if topic not in ids:
+                sid = w.register_schema(name=typ, encoding='ros2msg', data=ts.generate_msgdef(typ, ros_version=2)[0].encode())
+                ids[topic] = w.register_channel(topic=topic, message_encoding='cdr', schema_id=sid)
+            w.add_message(channel_id=ids[topic], log_time=t, publish_time=t, data=ts.serialize_cdr(msg, typ, little_endian=False))
+        w.finish()
+
+    ts = typestore(True)
+    with open(out / 'ros1.mcap', 'wb') as f:
+        w = McapWriter(f)
+        w.start(profile='ros1', library='rosbags_write.py')
+        ids = {}
+        for topic, typ, t, msg in messages(ts, True):
+            if topic not in ids:
+                text, md5 = ts.generate_msgdef(typ)
+                sid = w.register_schema(name=typ.replace('/msg/', '/'), encoding='ros1msg', data=text.encode())
+                ids[topic] = w.register_channel(topic=topic, message_encoding='ros1', schema_id=sid, metadata={'md5sum': md5})
+            w.add_message(channel_id=ids[topic], log_time=t, publish_time=t, data=ts.serialize_ros1(msg, typ))
+        w.finish()
+
+
 def main():
     out = pathlib.Path(sys.argv[1])
     out.mkdir(parents=True, exist_ok=True)
@@ -133,6 +223,7 @@ def main():
     write_ros1(out / 'ros1-lz4.bag', Writer1.CompressionFormat.LZ4)
     write_ros2(out / 'ros2-db3', StoragePlugin.SQLITE3)
     write_ros2(out / 'ros2-mcap', StoragePlugin.MCAP)
+    write_mcap_variants(out)
 
 
 if __name__ == '__main__':

@@ -30,3 +30,19 @@ fn six_formats_written_by_rosbags() {
         assert_eq!(last["u64"].as_u64(), Some((1u64 << 63) + 11), "{name}");
     }
 }
+
+/// MCAP variants rosbags cannot write itself (written with the mcap library, serialised by
+/// rosbags): ros2idl schemas, big-endian CDR, ROS1 encoding with ros1msg schemas.
+#[test]
+fn idl_schemas_big_endian_cdr_and_ros1_mcap() {
+    let dir = tempfile::tempdir().expect("tmp");
+    peer("rosbags_write.py", &[dir.path().as_os_str()]);
+    for (name, messages) in [("idl.mcap", 6), ("big-endian.mcap", 60), ("ros1.mcap", 60)] {
+        let path = dir.path().join(name);
+        let ours = our_dump(std::slice::from_ref(&path));
+        let a = compare(&ours, &rosbags_dump(std::slice::from_ref(&path)));
+        assert!(a.problems.is_empty(), "{name}: {:#?}", a.problems);
+        assert_eq!(a.peer_failed, 0, "{name}");
+        assert_eq!(a.equal, messages, "{name}");
+    }
+}

@@ -58,7 +58,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
                 report.decode_errors()
             );
         }
-        if report.decode_errors() > 0 || report.message_count as usize != written.messages {
+        if report.problems() > 0 || report.message_count as usize != written.messages {
             failed = true;
             eprintln!("verification failed for {}", written.recording.display());
         }

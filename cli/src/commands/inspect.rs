@@ -25,7 +25,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     } else {
         print!("{}", text::inspect_report(&report));
     }
-    Ok(if report.decode_errors() > 0 {
+    Ok(if report.problems() > 0 {
         exit::VERIFY_FAILED
     } else if !report.lost.is_empty() {
         exit::DATA_LOST

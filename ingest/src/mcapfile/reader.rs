@@ -38,6 +38,10 @@ pub struct McapReader {
     codecs: BTreeSet<String>,
     notes: Vec<String>,
     profile: String,
+    /// Offset and saved CRC of the data-end record.
+    data_end: Option<(usize, u32)>,
+    /// Footer offset, summary start and saved summary CRC.
+    footer: Option<(usize, u64, u32)>,
 }
 
 struct Schema {
@@ -93,6 +97,8 @@ impl McapReader {
             codecs: BTreeSet::new(),
             notes: Vec::new(),
             profile: String::new(),
+            data_end: None,
+            footer: None,
         };
         let buf: &[u8] = &map;
         if !buf.starts_with(MAGIC) {
@@ -165,7 +171,15 @@ impl McapReader {
                         *u.count.get_or_insert(0) += mi.records.len() as u64;
                     }
                 }
+                op::DATA_END => {
+                    if let Ok(Record::DataEnd(d)) = mcap::read::parse_record(opcode, body) {
+                        r.data_end = Some((at, d.data_section_crc));
+                    }
+                }
                 op::FOOTER => {
+                    if let Ok(Record::Footer(f)) = mcap::read::parse_record(opcode, body) {
+                        r.footer = Some((at, f.summary_start, f.summary_crc));
+                    }
                     closed = buf[end..].starts_with(MAGIC);
                     if !closed {
                         r.notes
@@ -518,6 +532,34 @@ impl Container for McapReader {
                 })
             }
         }
+    }
+
+    fn verify_integrity(&self) -> Vec<String> {
+        let buf: &[u8] = &self.map;
+        let mut problems = Vec::new();
+        if let Some((at, saved)) = self.data_end {
+            let computed = crc32fast::hash(&buf[..at]);
+            if saved != 0 && saved != computed {
+                problems.push(format!(
+                    "{}: data end record at byte {at}: expected data section CRC {saved:#010x}, computed {computed:#010x}",
+                    self.path.display()
+                ));
+            }
+        }
+        if let Some((at, start, saved)) = self.footer {
+            // From the summary start through the footer's summary_offset_start field.
+            let end = at + 9 + 16;
+            if saved != 0 && (start as usize) < end && end <= buf.len() && start != 0 {
+                let computed = crc32fast::hash(&buf[start as usize..end]);
+                if computed != saved {
+                    problems.push(format!(
+                        "{}: footer at byte {at}: expected summary section CRC {saved:#010x}, computed {computed:#010x}",
+                        self.path.display()
+                    ));
+                }
+            }
+        }
+        problems
     }
 
     fn place_of(&self, unit: usize, record_place: u64) -> Place {

@@ -407,6 +407,24 @@ impl Container for Db3Reader {
         out
     }
 
+    fn verify_integrity(&self) -> Vec<String> {
+        let check = self.connect().and_then(|c| {
+            let rows: std::result::Result<Vec<String>, _> = c
+                .prepare("PRAGMA quick_check")
+                .and_then(|mut s| s.query_map([], |r| r.get::<_, String>(0))?.collect());
+            self.give_back(c);
+            rows.map_err(|e| self.sql(e))
+        });
+        match check {
+            Ok(rows) if rows.len() == 1 && rows[0] == "ok" => Vec::new(),
+            Ok(rows) => rows
+                .into_iter()
+                .map(|r| format!("{}: sqlite3 integrity check: {r}", self.path.display()))
+                .collect(),
+            Err(e) => vec![e.to_string()],
+        }
+    }
+
     fn place_of(&self, _unit: usize, record_place: u64) -> Place {
         Place::Row {
             table: "messages",
