@@ -74,8 +74,8 @@ pub struct UnitInfo {
     pub offset: u64,
     /// How many message records the index says it holds, when known.
     pub count: Option<u64>,
-    /// Ids of the connections with records in it, when known (empty = unknown).
-    pub connections: Vec<u32>,
+    /// The connections with records in it and how many each, when known (empty = unknown).
+    pub connections: Vec<(u32, u64)>,
 }
 
 /// A record of a loaded unit.

@@ -178,8 +178,9 @@ impl Bag1Reader {
             let mut total = 0u64;
             let mut conns = Vec::with_capacity(n);
             for pair in rec.data.chunks_exact(8) {
-                conns.push(u32::from_le_bytes([pair[0], pair[1], pair[2], pair[3]]));
-                total += u64::from(u32::from_le_bytes([pair[4], pair[5], pair[6], pair[7]]));
+                let n = u64::from(u32::from_le_bytes([pair[4], pair[5], pair[6], pair[7]]));
+                conns.push((u32::from_le_bytes([pair[0], pair[1], pair[2], pair[3]]), n));
+                total += n;
             }
             if pos as usize >= buf.len() {
                 return Err(self.corrupt(
@@ -318,7 +319,7 @@ impl Bag1Reader {
             match rec.fields.op() {
                 Some(op::CHUNK) => match self.chunk_contents(at) {
                     Ok((_, contents)) => {
-                        let mut ids = BTreeSet::new();
+                        let mut ids: BTreeMap<u32, u64> = BTreeMap::new();
                         for c in contents.connections {
                             let fields: Vec<(String, String)> = c.fields;
                             let info = self.connection_from_text(c.conn, fields, at)?;
@@ -328,7 +329,7 @@ impl Bag1Reader {
                         for m in &contents.messages {
                             lo = lo.min(m.log_time_ns);
                             hi = hi.max(m.log_time_ns);
-                            ids.insert(m.conn);
+                            *ids.entry(m.conn).or_default() += 1;
                         }
                         if let Ok(head) = self.chunk_head(buf, at) {
                             self.codecs.insert(head.codec.name());
@@ -455,7 +456,7 @@ impl Container for Bag1Reader {
             let topic = self.units[unit]
                 .connections
                 .iter()
-                .filter_map(|&c| self.topic_of(c))
+                .filter_map(|&(c, _)| self.topic_of(c))
                 .collect::<Vec<_>>();
             let joined = topic.join(", ");
             e.with_topic((!joined.is_empty()).then_some(joined.as_str()))

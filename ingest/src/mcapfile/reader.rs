@@ -167,7 +167,7 @@ impl McapReader {
                     if let (Some(u), Ok(Record::MessageIndex(mi))) =
                         (r.units.last_mut(), mcap::read::parse_record(opcode, body))
                     {
-                        u.connections.push(u32::from(mi.channel_id));
+                        u.connections.push((u32::from(mi.channel_id), mi.records.len() as u64));
                         *u.count.get_or_insert(0) += mi.records.len() as u64;
                     }
                 }
@@ -202,7 +202,7 @@ impl McapReader {
             .units
             .iter()
             .flat_map(|u| u.connections.iter())
-            .any(|&c| !known.contains(&(c as u16)));
+            .any(|&(c, _)| !known.contains(&(c as u16)));
         if (channels.is_empty() && !r.units.is_empty()) || needed {
             for ui in 0..r.units.len() {
                 if !matches!(r.kinds[ui], UnitKind::Chunk) {
@@ -339,7 +339,10 @@ impl McapReader {
                 let group = &top_level[begin..=i];
                 let lo = group.iter().map(|g| g.2).min().unwrap_or(0);
                 let hi = group.iter().map(|g| g.2).max().unwrap_or(0);
-                let conns: BTreeSet<u32> = group.iter().map(|g| u32::from(g.1)).collect();
+                let mut conns: BTreeMap<u32, u64> = BTreeMap::new();
+                for g in group {
+                    *conns.entry(u32::from(g.1)).or_default() += 1;
+                }
                 self.units.push(UnitInfo {
                     start_ns: lo,
                     end_ns: hi,
@@ -418,7 +421,7 @@ impl McapReader {
         let names: Vec<&str> = self.units[unit]
             .connections
             .iter()
-            .filter_map(|&c| {
+            .filter_map(|&(c, _)| {
                 self.connections
                     .iter()
                     .find(|x| x.id == c)

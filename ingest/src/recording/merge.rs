@@ -48,7 +48,7 @@ impl<'r> Messages<'r> {
             for (ui, u) in f.units().iter().enumerate() {
                 if let Some(filter) = &filter {
                     let known = !u.connections.is_empty();
-                    let wanted = u.connections.iter().any(|&id| {
+                    let wanted = u.connections.iter().any(|&(id, _)| {
                         rec.connection_index(fi, id)
                             .is_some_and(|c| filter.contains(&c))
                     });

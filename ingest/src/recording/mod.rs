@@ -164,6 +164,24 @@ impl Recording {
             .collect()
     }
 
+    /// Message count of every connection from the files' indexes, without reading payloads;
+    /// None when a file's index does not say (then count with [`Recording::par_visit`]).
+    pub fn indexed_counts(&self) -> Option<Vec<u64>> {
+        let mut counts = vec![0u64; self.connections.len()];
+        for (fi, f) in self.files.iter().enumerate() {
+            for u in f.units() {
+                if u.connections.is_empty() && u.count != Some(0) {
+                    return None;
+                }
+                for &(id, n) in &u.connections {
+                    let ci = self.connection_index(fi, id)?;
+                    counts[ci] += n;
+                }
+            }
+        }
+        Some(counts)
+    }
+
     /// Messages of the given connections (all when `None`) in record-time order.
     pub fn messages(&self, only: Option<&[usize]>) -> Messages<'_> {
         Messages::new(self, only)

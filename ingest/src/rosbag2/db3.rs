@@ -247,10 +247,10 @@ impl Db3Reader {
             .prepare("SELECT id, timestamp, topic_id, length(data) FROM messages ORDER BY id")
             .map_err(|e| self.sql(e))?;
         let mut rows = s.query([]).map_err(|e| self.sql(e))?;
-        let mut block: Option<(i64, i64, u64, u64, usize, u64, BTreeSet<u32>)> = None;
+        let mut block: Option<(i64, i64, u64, u64, usize, u64, BTreeMap<u32, u64>)> = None;
         let mut units = Vec::new();
         let mut ranges = Vec::new();
-        let close = |b: (i64, i64, u64, u64, usize, u64, BTreeSet<u32>),
+        let close = |b: (i64, i64, u64, u64, usize, u64, BTreeMap<u32, u64>),
                      units: &mut Vec<UnitInfo>,
                      ranges: &mut Vec<(i64, i64)>| {
             let (first, last, lo, hi, n, _, conns) = b;
@@ -280,13 +280,13 @@ impl Db3Reader {
             })?;
             let topic = u32::try_from(topic).unwrap_or(u32::MAX);
             let len = len.unwrap_or(0).max(0) as u64;
-            let b = block.get_or_insert_with(|| (id, id, ts, ts, 0, 0, BTreeSet::new()));
+            let b = block.get_or_insert_with(|| (id, id, ts, ts, 0, 0, BTreeMap::new()));
             b.1 = id;
             b.2 = b.2.min(ts);
             b.3 = b.3.max(ts);
             b.4 += 1;
             b.5 += len;
-            b.6.insert(topic);
+            *b.6.entry(topic).or_default() += 1;
             if b.5 >= BLOCK_BYTES || b.4 >= BLOCK_ROWS {
                 if let Some(full) = block.take() {
                     close(full, &mut units, &mut ranges);
