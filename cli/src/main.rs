@@ -32,6 +32,13 @@ enum Command {
     Cat(commands::cat::Args),
     /// Write a deterministic synthetic Copernicus run and its ground truth.
     Synth(commands::synth::Args),
+    /// Validate a run manifest, or report on a run.
+    #[command(subcommand)]
+    Run(commands::run::Action),
+    /// Time-synchronise a run: offsets, frames kept and dropped, gaps.
+    Sync(commands::sync::Args),
+    /// Vehicle poses from an odometry source at every stamp of a role.
+    Poses(commands::poses::Args),
     /// Synthesise a run and push it through every stage that exists.
     Demo(commands::demo::Args),
 }
@@ -59,6 +66,9 @@ fn main() -> ExitCode {
         Command::Cat(a) => commands::cat::run(a),
         Command::Synth(a) => commands::synth::run(a),
         Command::Demo(a) => commands::demo::run(a),
+        Command::Run(a) => commands::run::run(a),
+        Command::Sync(a) => commands::sync::run(a),
+        Command::Poses(a) => commands::poses::run(a),
     };
     match result {
         Ok(code) => ExitCode::from(code),

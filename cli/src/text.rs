@@ -120,3 +120,115 @@ pub fn inspect_report(r: &InspectReport) -> String {
     }
     s
 }
+
+/// The roles of a run.
+pub fn roles(run: &irispath_converters::Run) -> String {
+    let mut s = String::new();
+    for (role, rt) in &run.roles {
+        let _ = writeln!(
+            s,
+            "{:12} {}{}",
+            role.name(),
+            rt.topic,
+            if rt.guessed { "" } else { "  (manifest)" }
+        );
+    }
+    for n in &run.notes {
+        let _ = writeln!(s, "note: {n}");
+    }
+    s
+}
+
+fn ms(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into())
+}
+
+/// The sync report as text.
+pub fn sync_report(r: &irispath_converters::sync::SyncReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "sync on {} ({} frames, {} with every partner), tolerance {:.1} ms",
+        r.reference.name(),
+        r.frames,
+        r.complete_frames,
+        r.tolerance_ms
+    );
+    let _ = writeln!(
+        s,
+        "{:10} {:>7} {:>7} {:>9} {:>9} {:>9} {:>10}",
+        "partner", "kept", "dropped", "p50 ms", "p99 ms", "max ms", "mean ms"
+    );
+    for p in &r.partners {
+        let _ = writeln!(
+            s,
+            "{:10} {:>7} {:>7} {:>9} {:>9} {:>9} {:>10}",
+            p.role.name(),
+            p.kept,
+            p.dropped,
+            ms(p.offset_p50_ms),
+            ms(p.offset_p99_ms),
+            ms(p.offset_max_ms),
+            ms(p.offset_mean_ms)
+        );
+    }
+    for st in &r.streams {
+        let _ = writeln!(
+            s,
+            "stream {:10} {} {} samples, {:.2} Hz, {} gap(s){}",
+            st.role.name(),
+            st.topic,
+            st.count,
+            st.rate_hz,
+            st.gaps.len(),
+            if st.header_fallbacks > 0 {
+                format!(", {} record-time fallbacks", st.header_fallbacks)
+            } else {
+                String::new()
+            }
+        );
+        for g in &st.gaps {
+            let _ = writeln!(
+                s,
+                "  gap of {:.3} s after {:.3}",
+                g.seconds,
+                g.after_ns as f64 * 1e-9
+            );
+        }
+    }
+    s
+}
+
+/// The odometry report as text.
+pub fn odometry_report(r: &irispath_converters::assemble::OdometryReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "odometry (primary {})", r.primary);
+    for src in &r.sources {
+        let _ = writeln!(
+            s,
+            "  {:10} {:>6} poses, {:8.2} m",
+            src.name, src.poses, src.length_m
+        );
+    }
+    for (name, why) in &r.unavailable {
+        let _ = writeln!(s, "  {name:10} unavailable: {why}");
+    }
+    for c in &r.comparisons {
+        let ate = c
+            .ate_m
+            .as_ref()
+            .map(|e| format!("ATE rmse {:.3} m max {:.3} m", e.rmse, e.max))
+            .unwrap_or_else(|| "ATE -".into());
+        let rpe = c
+            .rpe_per_m
+            .as_ref()
+            .map(|e| format!("RPE {:.3} m/m (rmse, {} segments of 1 m)", e.rmse, e.count))
+            .unwrap_or_else(|| "RPE -".into());
+        let _ = writeln!(
+            s,
+            "  {} vs {}: {} pairs, {ate}, {rpe}",
+            c.estimate, c.reference, c.pairs
+        );
+    }
+    s
+}

@@ -3,6 +3,9 @@
 pub mod cat;
 pub mod demo;
 pub mod inspect;
+pub mod poses;
+pub mod run;
+pub mod sync;
 pub mod synth;
 
 use irispath_ingest::{OpenOptions, Recording};

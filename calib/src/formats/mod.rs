@@ -1,0 +1,6 @@
+//! Calibration file formats: the project's YAML, KITTI raw calib files, and what a ROS
+//! recording carries (/tf_static and camera_info).
+
+pub mod kitti;
+pub mod ros;
+pub mod yaml;

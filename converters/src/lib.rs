@@ -1,0 +1,12 @@
+//! Runs and the dataset writers: a run is one drive (its recordings, metadata, calibration);
+//! it is time-synchronised on a reference sensor and given poses from its odometry sources,
+//! and every converter works on runs.
+
+pub mod assemble;
+pub mod odometry;
+pub mod problem;
+pub mod run;
+pub mod sync;
+
+pub use problem::Problem;
+pub use run::{Run, RunError};
