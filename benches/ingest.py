@@ -142,6 +142,9 @@ def main():
     warm(big)
     peak = peak_memory([str(BIN), 'inspect', '--verify', str(big)])
     results['memory'] = {'bag_bytes': size_of(big), 'peak_private_bytes': peak['anon'], 'peak_rss_with_mapped_bytes': peak['hwm']}
+    # The same on a zstd MCAP, where chunks are decompressed into private buffers.
+    peak = peak_memory([str(BIN), 'inspect', '--verify', str(work / 'zstd.mcap')])
+    results['memory_zstd'] = {'file_bytes': size_of(work / 'zstd.mcap'), 'peak_private_bytes': peak['anon'], 'peak_rss_with_mapped_bytes': peak['hwm']}
 
     print(json.dumps(results, indent=2))
     if not args.keep:

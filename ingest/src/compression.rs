@@ -28,6 +28,12 @@ impl Codec {
     }
 }
 
+/// A claimed size is allocated up front (one exact buffer, no copies) only when it is at most
+/// this many times the compressed size; beyond, the buffer grows with the real output.
+const UPFRONT_RATIO: u64 = 32;
+/// ... or at most this many bytes, whatever the ratio.
+const UPFRONT_MIN: u64 = 1 << 20;
+
 /// Decompresses `data`, which must expand to exactly `size` bytes (`None`: unknown size,
 /// capped at [`MAX_DECOMPRESSED`]). The buffer grows with the real output, never to the claim
 /// up front.
@@ -37,6 +43,24 @@ pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8
         return Err(format!(
             "an uncompressed size below {MAX_DECOMPRESSED} bytes, found {limit}"
         ));
+    }
+    if let (Codec::Zstd, Some(size)) = (codec, size) {
+        if size
+            <= (data.len() as u64)
+                .saturating_mul(UPFRONT_RATIO)
+                .max(UPFRONT_MIN)
+        {
+            // One exact buffer; zstd refuses to write past it.
+            let out = zstd::bulk::decompress(data, size as usize)
+                .map_err(|e| format!("zstd data that expands to {size} bytes ({e})"))?;
+            if out.len() as u64 != size {
+                return Err(format!(
+                    "zstd data that expands to {size} bytes, found {}",
+                    out.len()
+                ));
+            }
+            return Ok(out);
+        }
     }
     // Start no larger than the input; growth follows what actually decompresses.
     let guess = (data.len() as u64).min(limit) as usize;

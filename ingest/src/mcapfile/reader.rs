@@ -167,7 +167,8 @@ impl McapReader {
                     if let (Some(u), Ok(Record::MessageIndex(mi))) =
                         (r.units.last_mut(), mcap::read::parse_record(opcode, body))
                     {
-                        u.connections.push((u32::from(mi.channel_id), mi.records.len() as u64));
+                        u.connections
+                            .push((u32::from(mi.channel_id), mi.records.len() as u64));
                         *u.count.get_or_insert(0) += mi.records.len() as u64;
                     }
                 }
@@ -432,6 +433,25 @@ impl McapReader {
     }
 }
 
+/// CRC-32 of a large buffer, pieces hashed in parallel and combined in order.
+fn parallel_crc32(bytes: &[u8]) -> u32 {
+    use rayon::prelude::*;
+    const PIECE: usize = 8 << 20;
+    let parts: Vec<crc32fast::Hasher> = bytes
+        .par_chunks(PIECE)
+        .map(|c| {
+            let mut h = crc32fast::Hasher::new();
+            h.update(c);
+            h
+        })
+        .collect();
+    let mut total = crc32fast::Hasher::new();
+    for p in &parts {
+        total.combine(p);
+    }
+    total.finalize()
+}
+
 impl Container for McapReader {
     fn path(&self) -> &Path {
         &self.path
@@ -541,7 +561,7 @@ impl Container for McapReader {
         let buf: &[u8] = &self.map;
         let mut problems = Vec::new();
         if let Some((at, saved)) = self.data_end {
-            let computed = crc32fast::hash(&buf[..at]);
+            let computed = parallel_crc32(&buf[..at]);
             if saved != 0 && saved != computed {
                 problems.push(format!(
                     "{}: data end record at byte {at}: expected data section CRC {saved:#010x}, computed {computed:#010x}",

@@ -241,6 +241,33 @@ pub(crate) fn header(s: &StructRef<'_, '_, '_>) -> Result<Header, ViewError> {
     })
 }
 
+/// The `header` field of any message that has one (sensor messages, odometry...), in
+/// either ROS generation.
+pub fn message_header(schema: &Schema, value: &Value<'_>) -> Option<Header> {
+    let root = schema.root();
+    let hi = root.fields.iter().position(|f| f.name == "header")?;
+    let Elem::Struct(ht) = root.fields[hi].elem else {
+        return None;
+    };
+    let fields = value.as_struct()?.get(hi)?.as_struct()?;
+    let h = StructRef {
+        schema,
+        ty: ht,
+        fields,
+    };
+    let seq = h
+        .get(&["seq"])
+        .ok()
+        .and_then(|(v, _)| v.as_int())
+        .and_then(|v| u32::try_from(v).ok());
+    let stamp_ns = stamp_ns(h.get(&["stamp"]).ok()?.0)?;
+    Some(Header {
+        seq,
+        stamp_ns,
+        frame_id: h.string(&["frame_id"]).ok()?,
+    })
+}
+
 /// A view that can be built from a decoded message.
 pub trait MessageView<'a>: Sized {
     /// The type it reads, `pkg/Name`.
