@@ -2,7 +2,7 @@
 
 use crate::exit;
 use crate::text;
-use irispath_converters::assemble::{anchor_ns, odometry_report, synchronise_run};
+use irispath_converters::assemble::{odometry_report, synchronise_run};
 use irispath_converters::run::{check, load_calibration};
 use irispath_converters::Run;
 use irispath_ingest::OpenOptions;
@@ -81,9 +81,7 @@ pub fn run(action: Action) -> anyhow::Result<u8> {
             let run = open(&t.manifest)?;
             let cal = load_calibration(&run)?;
             let synced = synchronise_run(&run)?;
-            let anchor = anchor_ns(&synced)
-                .ok_or_else(|| anyhow::anyhow!("the sync reference has no samples"))?;
-            let (odometry, _) = odometry_report(&run, &cal, anchor);
+            let (odometry, _, _) = odometry_report(&run, &cal, &synced)?;
             if t.json {
                 println!(
                     "{}",

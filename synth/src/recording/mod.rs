@@ -1,7 +1,10 @@
 //! A scenario written as a recording in any output format, with its ground truth beside it:
 //! samples rendered and serialised in parallel, written in record-time order.
 
+mod manifest;
 mod messages;
+
+pub use manifest::{manifest_path, manifest_text, write_run_manifest};
 
 use crate::data::SensorData;
 use crate::scenario::Scenario;
@@ -34,6 +37,8 @@ pub struct WrittenRun {
     pub messages: usize,
     /// Serialised payload bytes.
     pub bytes: u64,
+    /// The run manifest written beside it.
+    pub manifest: PathBuf,
 }
 
 /// A failure while writing.
@@ -63,23 +68,17 @@ const JPEG_QUALITY: u8 = 90;
 /// Samples rendered per parallel batch (bounds memory: a full-size RGB frame is 9 MB).
 const BATCH: usize = 16;
 
+/// A file beside a recording: `run.bag` -> `run.<suffix>`, folder `run` -> `run.<suffix>`.
+pub(crate) fn sidecar(recording: &Path, suffix: &str) -> PathBuf {
+    let name = if recording.extension().is_some() { recording.file_stem() } else { recording.file_name() };
+    let stem = name.and_then(|s| s.to_str()).unwrap_or("run");
+    recording.with_file_name(format!("{stem}.{suffix}"))
+}
+
 /// The ground-truth sidecar of a recording path: `run.bag` -> `run.truth.json`,
 /// folder `run` -> `run.truth.json` beside it.
 pub fn truth_path(recording: &Path) -> PathBuf {
-    let stem = recording
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("run");
-    let stem = if recording.extension().is_some() {
-        stem.to_string()
-    } else {
-        recording
-            .file_name()
-            .and_then(|s| s.to_str())
-            .unwrap_or("run")
-            .to_string()
-    };
-    recording.with_file_name(format!("{stem}.truth.json"))
+    sidecar(recording, "truth.json")
 }
 
 fn topic_type(sensor: SensorId, opts: &RecordingOptions) -> (&'static str, bool) {
@@ -200,10 +199,13 @@ pub fn write_recording(
         path: truth.clone(),
         source: e,
     })?;
+    let id = format!("synth-{}", if scenario.config().night { "night" } else { "day" });
+    let manifest = write_run_manifest(scenario, &recording, &id)?;
     Ok(WrittenRun {
         recording,
         truth,
         messages: schedule.len(),
         bytes,
+        manifest,
     })
 }
