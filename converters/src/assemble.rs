@@ -83,7 +83,12 @@ pub fn available_sources(run: &Run) -> Vec<OdometrySource> {
 /// the same instant and their poses share one world frame).
 pub fn anchor_ns(synced: &Synced, sources: &[Trajectory]) -> Option<i64> {
     let reference = synced.frames.first().map(|f| f.reference.stamp_ns)?;
-    Some(sources.iter().filter_map(|t| t.stamps.first().copied()).fold(reference, i64::max))
+    Some(
+        sources
+            .iter()
+            .filter_map(|t| t.stamps.first().copied())
+            .fold(reference, i64::max),
+    )
 }
 
 /// Every source the run offers, loaded (unanchored), and those that could not be, with why.
@@ -100,41 +105,77 @@ pub fn load_sources(run: &Run, cal: &Calibration) -> (Vec<Trajectory>, Vec<(Stri
 }
 
 /// Anchors every trajectory at `anchor` (each source's vehicle pose there is the identity).
-pub fn anchor_all(run: &Run, sources: Vec<Trajectory>, anchor: i64) -> Result<Vec<Trajectory>, RunError> {
+pub fn anchor_all(
+    run: &Run,
+    sources: Vec<Trajectory>,
+    anchor: i64,
+) -> Result<Vec<Trajectory>, RunError> {
     let ext = (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64;
     sources
         .into_iter()
-        .map(|t| t.anchored(anchor, "world", ext, i64::MAX / 4).map_err(|e| RunError::Data(e.to_string())))
+        .map(|t| {
+            t.anchored(anchor, "world", ext, i64::MAX / 4)
+                .map_err(|e| RunError::Data(e.to_string()))
+        })
         .collect()
 }
 
 /// Loads every source, anchors them at the common run start and compares each with the
 /// primary; returns the anchored trajectories and the anchor too.
-pub fn odometry_report(run: &Run, cal: &Calibration, synced: &Synced) -> Result<(OdometryReport, Vec<Trajectory>, i64), RunError> {
+pub fn odometry_report(
+    run: &Run,
+    cal: &Calibration,
+    synced: &Synced,
+) -> Result<(OdometryReport, Vec<Trajectory>, i64), RunError> {
     let ext = (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64;
     let gap = (run.manifest.odometry.max_gap_ms * 1e6) as i64;
     let primary = run.manifest.odometry.primary.clone();
     let (loaded, unavailable) = load_sources(run, cal);
-    let anchor = anchor_ns(synced, &loaded).ok_or_else(|| RunError::Data("the sync reference has no samples".into()))?;
+    let anchor = anchor_ns(synced, &loaded)
+        .ok_or_else(|| RunError::Data("the sync reference has no samples".into()))?;
     let loaded = anchor_all(run, loaded, anchor)?;
     let sources = loaded
         .iter()
-        .map(|t| SourceSummary { name: t.name.clone(), poses: t.len(), length_m: t.length_m(), first_ns: t.stamps.first().copied(), last_ns: t.stamps.last().copied() })
+        .map(|t| SourceSummary {
+            name: t.name.clone(),
+            poses: t.len(),
+            length_m: t.length_m(),
+            first_ns: t.stamps.first().copied(),
+            last_ns: t.stamps.last().copied(),
+        })
         .collect();
     let comparisons = match loaded.iter().find(|t| t.name == primary) {
-        Some(p) => loaded.iter().filter(|t| t.name != primary).map(|t| SourceComparison::new(p, t, ext, gap)).collect(),
+        Some(p) => loaded
+            .iter()
+            .filter(|t| t.name != primary)
+            .map(|t| SourceComparison::new(p, t, ext, gap))
+            .collect(),
         None => Vec::new(),
     };
-    Ok((OdometryReport { primary, sources, comparisons, unavailable }, loaded, anchor))
+    Ok((
+        OdometryReport {
+            primary,
+            sources,
+            comparisons,
+            unavailable,
+        },
+        loaded,
+        anchor,
+    ))
 }
 
 /// Poses of the vehicle from `source` at every stamp of `role`, in the run's world frame
 /// (stamps it cannot cover are returned as errors, in order).
-pub fn poses_at(run: &Run, source: &OdometrySource, role: SensorRole) -> Result<Vec<(i64, Result<nalgebra::Isometry3<f64>, String>)>, RunError> {
+pub fn poses_at(
+    run: &Run,
+    source: &OdometrySource,
+    role: SensorRole,
+) -> Result<Vec<(i64, Result<nalgebra::Isometry3<f64>, String>)>, RunError> {
     let cal = load_calibration(run)?;
     let synced = synchronise_run(run)?;
     let (loaded, _) = load_sources(run, &cal);
-    let anchor = anchor_ns(&synced, &loaded).ok_or_else(|| RunError::Data("the sync reference has no samples".into()))?;
+    let anchor = anchor_ns(&synced, &loaded)
+        .ok_or_else(|| RunError::Data("the sync reference has no samples".into()))?;
     let unanchored = match loaded.into_iter().find(|t| t.name == source.name()) {
         Some(t) => t,
         None => load_source(run, &cal, source)?,
@@ -143,6 +184,17 @@ pub fn poses_at(run: &Run, source: &OdometrySource, role: SensorRole) -> Result<
     let ext = (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64;
     let gap = (run.manifest.odometry.max_gap_ms * 1e6) as i64;
     let streams = collect_streams(run, &[role], run.manifest.sync.stamp)?;
-    let samples = streams.get(&role).map(|s| s.samples.clone()).unwrap_or_default();
-    Ok(samples.into_iter().map(|s| (s.stamp_ns, t.at(s.stamp_ns, ext, gap).map_err(|e| e.to_string()))).collect())
+    let samples = streams
+        .get(&role)
+        .map(|s| s.samples.clone())
+        .unwrap_or_default();
+    Ok(samples
+        .into_iter()
+        .map(|s| {
+            (
+                s.stamp_ns,
+                t.at(s.stamp_ns, ext, gap).map_err(|e| e.to_string()),
+            )
+        })
+        .collect())
 }

@@ -27,8 +27,21 @@ pub fn fixture() -> &'static Fixture {
     F.get_or_init(|| {
         let dir = tempfile::tempdir().expect("tmp");
         let scenario = Scenario::new(&config()).expect("scenario");
-        let written = write_recording(&scenario, &dir.path().join("run.bag"), &RecordingOptions { format: OutputFormat::Ros1, rgb_jpeg: false }, &|_, _| {}).expect("written");
-        Fixture { dir, scenario, written }
+        let written = write_recording(
+            &scenario,
+            &dir.path().join("run.bag"),
+            &RecordingOptions {
+                format: OutputFormat::Ros1,
+                rgb_jpeg: false,
+            },
+            &|_, _| {},
+        )
+        .expect("written");
+        Fixture {
+            dir,
+            scenario,
+            written,
+        }
     })
 }
 

@@ -11,7 +11,9 @@ use irispath_ingest::OpenOptions;
 
 fn problems_of(text: &str, name: &str) -> Vec<String> {
     match Run::open(&manifest(name, text), &OpenOptions::default()) {
-        Err(RunError::Manifest { problems, .. }) => problems.iter().map(|p| p.to_string()).collect(),
+        Err(RunError::Manifest { problems, .. }) => {
+            problems.iter().map(|p| p.to_string()).collect()
+        }
         Err(e) => panic!("unexpected error: {e}"),
         Ok(run) => check(&run).iter().map(|p| p.to_string()).collect(),
     }
@@ -23,23 +25,44 @@ fn the_synthetic_run_is_complete() {
     assert_eq!(check(&run), vec![], "no problems");
     assert_eq!(run.roles[&SensorRole::Ir].topic, "/thermal/image_raw");
     assert_eq!(run.roles[&SensorRole::Fastlio2].topic, "/Odometry");
-    assert_eq!(run.manifest.metadata.start_unix_ns(), 1_710_391_330_000_000_000);
+    assert_eq!(
+        run.manifest.metadata.start_unix_ns(),
+        1_710_391_330_000_000_000
+    );
     assert_eq!(run.manifest.metadata.lighting.name(), "day");
 }
 
 #[test]
 fn metadata_problems_are_all_reported() {
     let text = base_manifest()
-        .replace("start_local = 2024-03-14T10:12:10+05:30", "start_local = 2024-03-14T10:12:10Z")
+        .replace(
+            "start_local = 2024-03-14T10:12:10+05:30",
+            "start_local = 2024-03-14T10:12:10Z",
+        )
         .replace("weather = \"clear\"", "weather = \"sunny\"")
         .replace("temperature_c = 31.0", "temperature_c = \"warm\"")
         .replace("driver_id = \"D00\"\n", "");
     let p = problems_of(&text, "bad-metadata.toml");
     let joined = p.join("\n");
-    assert!(p.iter().any(|x| x.starts_with("metadata.start_local:")), "{joined}");
-    assert!(p.iter().any(|x| x.starts_with("metadata.weather:") && x.contains("\"sunny\"")), "{joined}");
-    assert!(p.iter().any(|x| x.starts_with("metadata.temperature_c:") && x.contains("number")), "{joined}");
-    assert!(p.iter().any(|x| x.starts_with("metadata:") && x.contains("driver_id")), "{joined}");
+    assert!(
+        p.iter().any(|x| x.starts_with("metadata.start_local:")),
+        "{joined}"
+    );
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("metadata.weather:") && x.contains("\"sunny\"")),
+        "{joined}"
+    );
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("metadata.temperature_c:") && x.contains("number")),
+        "{joined}"
+    );
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("metadata:") && x.contains("driver_id")),
+        "{joined}"
+    );
     assert_eq!(p.len(), 4, "{joined}");
 }
 
@@ -49,25 +72,66 @@ fn manifest_problems_are_all_reported() {
         + "\n[topics]\nsonar = \"/sonar\"\n\n[sync]\ntolerance_ms = -5\n\n[calibration]\nsource = \"yaml\"\n";
     let p = problems_of(&text, "bad-manifest.toml");
     let joined = p.join("\n");
-    assert!(p.iter().any(|x| x.starts_with("run:") && x.contains("colour")), "{joined}");
-    assert!(p.iter().any(|x| x.starts_with("topics") && x.contains("sonar")), "{joined}");
-    assert!(p.iter().any(|x| x.starts_with("sync.tolerance_ms:")), "{joined}");
-    assert!(p.iter().any(|x| x.starts_with("calibration:") && x.contains("path")), "{joined}");
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("run:") && x.contains("colour")),
+        "{joined}"
+    );
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("topics") && x.contains("sonar")),
+        "{joined}"
+    );
+    assert!(
+        p.iter().any(|x| x.starts_with("sync.tolerance_ms:")),
+        "{joined}"
+    );
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("calibration:") && x.contains("path")),
+        "{joined}"
+    );
     // Files are checked once the document itself is valid.
-    let p = problems_of(&base_manifest().replace("recordings = [\"run.bag\"]", "recordings = [\"missing.bag\"]"), "missing.toml");
-    assert!(p.iter().any(|x| x.starts_with("run.recordings[0]:") && x.contains("missing.bag")), "{p:?}");
+    let p = problems_of(
+        &base_manifest().replace(
+            "recordings = [\"run.bag\"]",
+            "recordings = [\"missing.bag\"]",
+        ),
+        "missing.toml",
+    );
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("run.recordings[0]:") && x.contains("missing.bag")),
+        "{p:?}"
+    );
     let p = problems_of("[run\nid = 3", "syntax.toml");
-    assert!(p[0].starts_with("line 1:") && p[0].contains("valid TOML"), "{p:?}");
+    assert!(
+        p[0].starts_with("line 1:") && p[0].contains("valid TOML"),
+        "{p:?}"
+    );
 }
 
 #[test]
 fn roles_without_data_and_absent_topics() {
-    let text = base_manifest() + "\n[topics]\nir = \"/flir/image\"\n\n[odometry]\nprimary = \"vicon\"\n";
+    let text =
+        base_manifest() + "\n[topics]\nir = \"/flir/image\"\n\n[odometry]\nprimary = \"vicon\"\n";
     let p = problems_of(&text, "absent.toml");
-    assert!(p.iter().any(|x| x.starts_with("odometry.primary:") && x.contains("vicon")), "{p:?}");
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("odometry.primary:") && x.contains("vicon")),
+        "{p:?}"
+    );
     let text = base_manifest() + "\n[topics]\nir = \"/flir/image\"\n";
     let p = problems_of(&text, "absent2.toml");
     let joined = p.join("\n");
-    assert!(p.iter().any(|x| x.starts_with("topics.ir:") && x.contains("/flir/image")), "{joined}");
-    assert!(p.iter().any(|x| x.starts_with("role ir:") && x.contains("sync.reference")), "{joined}");
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("topics.ir:") && x.contains("/flir/image")),
+        "{joined}"
+    );
+    assert!(
+        p.iter()
+            .any(|x| x.starts_with("role ir:") && x.contains("sync.reference")),
+        "{joined}"
+    );
 }

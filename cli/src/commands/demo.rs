@@ -1,14 +1,17 @@
-//! `irispath demo`: synthesises a run and pushes it through every stage that exists (for now:
-//! ingest with full verification, in every recording format).
+//! `irispath demo`: synthesises a run and pushes it through every stage that exists: ingest
+//! (every recording format, fully verified), then the run stages (check, sync, odometry).
 
 use crate::commands::synth::{parse_size, synthesise};
 use crate::exit;
 use crate::text;
 use anyhow::Context;
+use irispath_converters::assemble::{odometry_report, synchronise_run};
+use irispath_converters::run::{check, load_calibration};
+use irispath_converters::Run;
 use irispath_ingest::inspect::inspect;
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::{OpenOptions, Recording};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -23,39 +26,44 @@ pub struct Args {
     pub rgb_size: (u32, u32),
 }
 
-pub fn run(a: Args) -> anyhow::Result<u8> {
-    if a.out.exists() {
-        std::fs::remove_dir_all(&a.out).with_context(|| format!("clearing {}", a.out.display()))?;
+fn recording_name(format: OutputFormat) -> String {
+    match format {
+        OutputFormat::Ros1 | OutputFormat::Ros1Bz2 | OutputFormat::Ros1Lz4 => {
+            format!("run-{}.bag", format.name())
+        }
+        OutputFormat::Mcap => "run.mcap".to_string(),
+        _ => format!("run-{}", format.name()),
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+}
+
+/// Ingest: every format written and verified; returns the ROS1 run's manifest.
+fn ingest_stage(a: &Args) -> anyhow::Result<(PathBuf, bool)> {
     let mut failed = false;
+    let mut manifest = None;
     for format in OutputFormat::ALL {
-        let name = match format {
-            OutputFormat::Ros1 | OutputFormat::Ros1Bz2 | OutputFormat::Ros1Lz4 => {
-                format!("run-{}.bag", format.name())
-            }
-            OutputFormat::Mcap => "run.mcap".to_string(),
-            _ => format!("run-{}", format.name()),
-        };
-        let path = a.out.join(name);
+        let path = a.out.join(recording_name(format));
         let night = format == OutputFormat::Ros2Mcap;
         let written = synthesise(&path, format, a.seconds, night, a.rgb_size, false, None)?;
-        let rec = Recording::open(&[written.recording.clone()], &OpenOptions::default())?;
+        let rec = Recording::open(
+            std::slice::from_ref(&written.recording),
+            &OpenOptions::default(),
+        )?;
         let report = inspect(&rec, true)?;
         println!(
-            "== {} ({}{})",
+            "== ingest {} ({}{})",
             written.recording.display(),
             format.name(),
             if night { ", night" } else { "" }
         );
         if format == OutputFormat::Ros1 {
             print!("{}", text::inspect_report(&report));
+            manifest = Some(written.manifest.clone());
         } else {
             println!(
-                "{} messages on {} topics, {} decode errors",
+                "{} messages on {} topics, {} problems",
                 report.message_count,
                 report.topics.len(),
-                report.decode_errors()
+                report.problems()
             );
         }
         if report.problems() > 0 || report.message_count as usize != written.messages {
@@ -63,7 +71,40 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
             eprintln!("verification failed for {}", written.recording.display());
         }
     }
-    Ok(if failed {
+    Ok((manifest.context("the ROS1 run")?, failed))
+}
+
+/// Runs: check, sync, odometry.
+fn run_stage(manifest: &Path) -> anyhow::Result<bool> {
+    println!("== run {}", manifest.display());
+    let run = Run::open(manifest, &OpenOptions::default())?;
+    let problems = check(&run);
+    print!("{}", text::roles(&run));
+    for p in &problems {
+        println!("problem: {p}");
+    }
+    let cal = load_calibration(&run)?;
+    println!(
+        "calibration: {} ({} frames, {} cameras)",
+        cal.source,
+        cal.graph.frames().len(),
+        cal.cameras.len()
+    );
+    let synced = synchronise_run(&run)?;
+    print!("{}", text::sync_report(&synced.report));
+    let (odometry, _, _) = odometry_report(&run, &cal, &synced)?;
+    print!("{}", text::odometry_report(&odometry));
+    Ok(problems.is_empty() && odometry.unavailable.is_empty() && synced.report.complete_frames > 0)
+}
+
+pub fn run(a: Args) -> anyhow::Result<u8> {
+    if a.out.exists() {
+        std::fs::remove_dir_all(&a.out).with_context(|| format!("clearing {}", a.out.display()))?;
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let (manifest, ingest_failed) = ingest_stage(&a)?;
+    let run_ok = run_stage(&manifest)?;
+    Ok(if ingest_failed || !run_ok {
         exit::VERIFY_FAILED
     } else {
         exit::SUCCESS

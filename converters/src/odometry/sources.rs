@@ -210,17 +210,34 @@ fn file(run: &Run, cal: &Calibration, name: &str) -> Result<Trajectory, RunError
 
 /// Loads a source as poses of the vehicle frame in the source's own world frame (anchor it
 /// with [`Trajectory::anchored`] at the run's common start, see `assemble::anchor_ns`).
-pub fn load_source(run: &Run, cal: &Calibration, source: &OdometrySource) -> Result<Trajectory, RunError> {
+pub fn load_source(
+    run: &Run,
+    cal: &Calibration,
+    source: &OdometrySource,
+) -> Result<Trajectory, RunError> {
     let frames = &run.manifest.odometry.frames;
     let t = match source {
-        OdometrySource::Fastlio2 => odometry_role(run, cal, SensorRole::Fastlio2, "fastlio2", &frames.fastlio2_body)?,
-        OdometrySource::Liosam => odometry_role(run, cal, SensorRole::Liosam, "liosam", &frames.liosam_body)?,
-        OdometrySource::Wheel => odometry_role(run, cal, SensorRole::Wheel, "wheel", &frames.wheel_body)?,
+        OdometrySource::Fastlio2 => odometry_role(
+            run,
+            cal,
+            SensorRole::Fastlio2,
+            "fastlio2",
+            &frames.fastlio2_body,
+        )?,
+        OdometrySource::Liosam => {
+            odometry_role(run, cal, SensorRole::Liosam, "liosam", &frames.liosam_body)?
+        }
+        OdometrySource::Wheel => {
+            odometry_role(run, cal, SensorRole::Wheel, "wheel", &frames.wheel_body)?
+        }
         OdometrySource::Gnss => gnss(run, cal)?,
         OdometrySource::File(name) => file(run, cal, name)?,
     };
     if t.is_empty() {
-        return Err(data_err(run, format!("odometry source {} has no poses", source.name())));
+        return Err(data_err(
+            run,
+            format!("odometry source {} has no poses", source.name()),
+        ));
     }
     Ok(t)
 }

@@ -40,9 +40,21 @@ pub fn manifest_text(scenario: &Scenario, recording_name: &str, run_id: &str) ->
 }
 
 /// Writes the manifest beside `recording`; returns its path.
-pub fn write_run_manifest(scenario: &Scenario, recording: &Path, run_id: &str) -> Result<PathBuf, RecordingError> {
+pub fn write_run_manifest(
+    scenario: &Scenario,
+    recording: &Path,
+    run_id: &str,
+) -> Result<PathBuf, RecordingError> {
     let path = manifest_path(recording);
-    let name = recording.file_name().and_then(|n| n.to_str()).unwrap_or("run");
-    std::fs::write(&path, manifest_text(scenario, name, run_id)).map_err(|e| RecordingError::Io { path: path.clone(), source: e })?;
+    let name = recording
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("run");
+    std::fs::write(&path, manifest_text(scenario, name, run_id)).map_err(|e| {
+        RecordingError::Io {
+            path: path.clone(),
+            source: e,
+        }
+    })?;
     Ok(path)
 }

@@ -70,7 +70,11 @@ const BATCH: usize = 16;
 
 /// A file beside a recording: `run.bag` -> `run.<suffix>`, folder `run` -> `run.<suffix>`.
 pub(crate) fn sidecar(recording: &Path, suffix: &str) -> PathBuf {
-    let name = if recording.extension().is_some() { recording.file_stem() } else { recording.file_name() };
+    let name = if recording.extension().is_some() {
+        recording.file_stem()
+    } else {
+        recording.file_name()
+    };
     let stem = name.and_then(|s| s.to_str()).unwrap_or("run");
     recording.with_file_name(format!("{stem}.{suffix}"))
 }
@@ -199,7 +203,14 @@ pub fn write_recording(
         path: truth.clone(),
         source: e,
     })?;
-    let id = format!("synth-{}", if scenario.config().night { "night" } else { "day" });
+    let id = format!(
+        "synth-{}",
+        if scenario.config().night {
+            "night"
+        } else {
+            "day"
+        }
+    );
     let manifest = write_run_manifest(scenario, &recording, &id)?;
     Ok(WrittenRun {
         recording,
