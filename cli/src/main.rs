@@ -39,6 +39,8 @@ enum Command {
     Sync(commands::sync::Args),
     /// Vehicle poses from an odometry source at every stamp of a role.
     Poses(commands::poses::Args),
+    /// Convert a run to KITTI raw, KITTI odometry and nuScenes in one pass.
+    Convert(commands::convert::Args),
     /// Synthesise a run and push it through every stage that exists.
     Demo(commands::demo::Args),
 }
@@ -67,6 +69,7 @@ fn main() -> ExitCode {
         Command::Synth(a) => commands::synth::run(a),
         Command::Demo(a) => commands::demo::run(a),
         Command::Run(a) => commands::run::run(a),
+        Command::Convert(a) => commands::convert::run(a),
         Command::Sync(a) => commands::sync::run(a),
         Command::Poses(a) => commands::poses::run(a),
     };

@@ -232,3 +232,41 @@ pub fn odometry_report(r: &irispath_converters::assemble::OdometryReport) -> Str
     }
     s
 }
+
+/// The conversion summary as text.
+pub fn convert_summary(s: &irispath_converters::convert::ConvertSummary) -> String {
+    let mut out = String::new();
+    for (t, n) in &s.files {
+        let _ = writeln!(out, "{t}: {n} files from the recordings");
+    }
+    if s.kitti_frames > 0 || !s.kitti_left_out.is_empty() {
+        let _ = writeln!(out, "KITTI: {} frames", s.kitti_frames);
+        for (why, n) in &s.kitti_left_out {
+            let _ = writeln!(out, "  left out {n}: {why}");
+        }
+        for src in &s.kitti_extra_poses {
+            let _ = writeln!(out, "  poses of {src} written beside the primary");
+        }
+        for (src, why) in &s.kitti_extra_poses_left_out {
+            let _ = writeln!(out, "  poses of {src} not written: {why}");
+        }
+    }
+    if s.nuscenes_samples > 0 {
+        let _ = writeln!(
+            out,
+            "nuScenes: {} scene(s), {} samples, {} sample_data",
+            s.nuscenes_scenes, s.nuscenes_samples, s.nuscenes_sample_data
+        );
+        for (why, n) in &s.nuscenes_left_out {
+            let _ = writeln!(out, "  left out {n}: {why}");
+        }
+    }
+    if s.partials_removed > 0 {
+        let _ = writeln!(
+            out,
+            "removed {} partial files of an earlier, interrupted run",
+            s.partials_removed
+        );
+    }
+    out
+}

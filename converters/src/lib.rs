@@ -3,7 +3,12 @@
 //! and every converter works on runs.
 
 pub mod assemble;
+pub mod convert;
+pub mod encode;
+pub mod kitti;
+pub mod nuscenes;
 pub mod odometry;
+pub mod output;
 pub mod problem;
 pub mod run;
 pub mod sync;

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod cat;
+pub mod convert;
 pub mod demo;
 pub mod inspect;
 pub mod poses;

@@ -17,6 +17,22 @@ pub fn geodetic_to_ecef(lat_deg: f64, lon_deg: f64, alt_m: f64) -> Vector3<f64> 
     )
 }
 
+/// Earth-centred, Earth-fixed coordinates to geodetic (degrees, metres): Bowring's
+/// iteration, converged to well below a millimetre after a few steps.
+pub fn ecef_to_geodetic(p: &Vector3<f64>) -> (f64, f64, f64) {
+    let e2 = F * (2.0 - F);
+    let lon = p.y.atan2(p.x);
+    let rho = (p.x * p.x + p.y * p.y).sqrt();
+    let mut lat = p.z.atan2(rho * (1.0 - e2));
+    let mut alt = 0.0;
+    for _ in 0..8 {
+        let n = A / (1.0 - e2 * lat.sin().powi(2)).sqrt();
+        alt = rho / lat.cos() - n;
+        lat = p.z.atan2(rho * (1.0 - e2 * n / (n + alt)));
+    }
+    (lat.to_degrees(), lon.to_degrees(), alt)
+}
+
 /// A local tangent frame (x east, y north, z up) at an origin.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnuFrame {
@@ -43,6 +59,11 @@ impl EnuFrame {
             origin: geodetic_to_ecef(lat_deg, lon_deg, alt_m),
             rot,
         }
+    }
+
+    /// A point of this frame in geodetic coordinates (degrees, metres).
+    pub fn to_geodetic(&self, enu: &Vector3<f64>) -> (f64, f64, f64) {
+        ecef_to_geodetic(&(self.rot.transpose() * enu + self.origin))
     }
 
     /// A geodetic point in this frame.

@@ -12,6 +12,7 @@ pub use compare::{
     absolute_error, relative_error_per_metre, umeyama_rigid, ErrorStats, SourceComparison,
 };
 pub use files::{read_kitti, read_tum, write_kitti, write_tum};
-pub use geodesy::{geodetic_to_ecef, EnuFrame};
+pub use geodesy::{ecef_to_geodetic, geodetic_to_ecef, EnuFrame};
+pub(crate) use sources::{gnss_in_enu, role_views, vehicle_in};
 pub use sources::{load_source, OdometrySource};
 pub use trajectory::{PoseError, Trajectory};

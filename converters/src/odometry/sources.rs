@@ -60,7 +60,7 @@ fn data_err(run: &Run, what: String) -> RunError {
 }
 
 /// Decodes every message of a role into a view, with its header stamp.
-fn role_views<V: for<'a> MessageView<'a> + 'static>(
+pub(crate) fn role_views<V: for<'a> MessageView<'a> + 'static>(
     run: &Run,
     role: SensorRole,
 ) -> Result<Vec<V>, RunError> {
@@ -84,7 +84,11 @@ fn role_views<V: for<'a> MessageView<'a> + 'static>(
 }
 
 /// The pose of the vehicle frame in `body` from the calibration, or an error naming the link.
-fn vehicle_in(cal: &Calibration, vehicle: &str, body: &str) -> Result<Isometry3<f64>, RunError> {
+pub(crate) fn vehicle_in(
+    cal: &Calibration,
+    vehicle: &str,
+    body: &str,
+) -> Result<Isometry3<f64>, RunError> {
     if vehicle == body {
         return Ok(Isometry3::identity());
     }
@@ -128,6 +132,14 @@ fn odometry_role(
 }
 
 fn gnss(run: &Run, cal: &Calibration) -> Result<Trajectory, RunError> {
+    gnss_in_enu(run, cal).map(|(t, _)| t)
+}
+
+/// Vehicle poses from GNSS in the ENU frame of the first valid fix, and that frame.
+pub(crate) fn gnss_in_enu(
+    run: &Run,
+    cal: &Calibration,
+) -> Result<(Trajectory, EnuFrame), RunError> {
     let frames = &run.manifest.odometry.frames;
     let fixes: Vec<NavSatFixView> = role_views(run, SensorRole::Gnss)?;
     let imu: Vec<ImuView> = role_views(run, SensorRole::Imu)?;
@@ -165,7 +177,10 @@ fn gnss(run: &Run, cal: &Calibration) -> Result<Trajectory, RunError> {
             Isometry3::from_parts(Translation3::from(position), rot),
         ));
     }
-    Ok(Trajectory::new("gnss", "enu", &frames.vehicle, samples))
+    Ok((
+        Trajectory::new("gnss", "enu", &frames.vehicle, samples),
+        enu,
+    ))
 }
 
 fn file(run: &Run, cal: &Calibration, name: &str) -> Result<Trajectory, RunError> {

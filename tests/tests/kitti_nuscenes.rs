@@ -1,0 +1,419 @@
+//! KITTI raw, KITTI odometry and nuScenes written by `convert` load in pykitti and the
+//! nuscenes-devkit, and decode to exactly the source data; reruns are byte-identical and a
+//! rerun after an interrupted conversion ends with the same bytes.
+
+use irispath_converters::convert::{convert, ConvertOptions, ConvertSummary, Silent, Target};
+use irispath_converters::Run;
+use irispath_e2e::peer;
+use irispath_ingest::codec::decode;
+use irispath_ingest::views::{ImageView, MessageView, PointCloud2View};
+use irispath_ingest::writer::OutputFormat;
+use irispath_ingest::OpenOptions;
+use irispath_synth::recording::{write_recording, RecordingOptions};
+use irispath_synth::{Scenario, SynthConfig};
+use md5::{Digest, Md5};
+use serde_json::Value;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+struct Converted {
+    _dir: tempfile::TempDir,
+    manifest: PathBuf,
+    out: PathBuf,
+    summary: ConvertSummary,
+    scenario: Scenario,
+}
+
+const TARGETS: [Target; 3] = [Target::KittiRaw, Target::KittiOdometry, Target::Nuscenes];
+
+fn converted() -> &'static Converted {
+    static C: OnceLock<Converted> = OnceLock::new();
+    C.get_or_init(|| {
+        let dir = tempfile::tempdir().expect("tmp");
+        let scenario = Scenario::new(&SynthConfig::new(3.0, false, (128, 96))).expect("scenario");
+        let w = write_recording(
+            &scenario,
+            &dir.path().join("run.bag"),
+            &RecordingOptions {
+                format: OutputFormat::Ros1,
+                rgb_jpeg: false,
+            },
+            &|_, _| {},
+        )
+        .expect("run");
+        let out = dir.path().join("out");
+        let run = Run::open(&w.manifest, &OpenOptions::default()).expect("open");
+        let summary = convert(
+            &run,
+            &ConvertOptions::new(out.clone(), TARGETS.to_vec()),
+            &Silent,
+        )
+        .expect("convert");
+        Converted {
+            _dir: dir,
+            manifest: w.manifest,
+            out,
+            summary,
+            scenario,
+        }
+    })
+}
+
+fn md5(bytes: &[u8]) -> String {
+    Md5::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Parses a KITTI timestamp line (IST, +05:30) into Unix nanoseconds.
+fn kitti_time_ns(line: &str) -> i64 {
+    let (date, time) = line.split_once(' ').expect("date time");
+    let d: Vec<i64> = date.split('-').map(|x| x.parse().expect("date")).collect();
+    let (hms, frac) = time.split_once('.').expect("fraction");
+    assert_eq!(frac.len(), 9, "nine fractional digits: {line}");
+    let t: Vec<i64> = hms.split(':').map(|x| x.parse().expect("time")).collect();
+    // Days from the civil date (Howard Hinnant's algorithm).
+    let (y, m) = if d[1] <= 2 {
+        (d[0] - 1, d[1] + 9)
+    } else {
+        (d[0], d[1] - 3)
+    };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let doy = (153 * m + 2) / 5 + d[2] - 1;
+    let days = era * 146_097 + yoe * 365 + yoe / 4 - yoe / 100 + doy - 719_468;
+    let local = days * 86_400 + t[0] * 3600 + t[1] * 60 + t[2];
+    (local - 19_800) * 1_000_000_000 + frac.parse::<i64>().expect("ns")
+}
+
+/// MD5 of every source message of a topic, by header stamp, computed from the recording.
+fn source_sums(
+    topic: &str,
+    f: impl Fn(&irispath_ingest::msgdef::Schema, &irispath_ingest::codec::Value<'_>) -> (i64, Vec<u8>),
+) -> HashMap<i64, String> {
+    let run = Run::open(&converted().manifest, &OpenOptions::default()).expect("open");
+    let conns = run.recording.topic_connections(topic);
+    let mut out = HashMap::new();
+    for m in run.recording.messages(Some(&conns)) {
+        let m = m.expect("message");
+        let schema = m.connection.schema.as_ref().expect("schema");
+        let v = decode(schema, &m.data, m.connection.info.encoding).expect("decodes");
+        let (stamp, bytes) = f(schema, &v);
+        out.insert(stamp, md5(&bytes));
+    }
+    out
+}
+
+fn image_rows(
+    schema: &irispath_ingest::msgdef::Schema,
+    v: &irispath_ingest::codec::Value<'_>,
+) -> (i64, Vec<u8>) {
+    let img = ImageView::from_value(schema, v).expect("image");
+    let bpp = if img.encoding == "mono16" { 2 } else { 3 };
+    let rows: Vec<u8> = (0..img.height)
+        .flat_map(|y| {
+            img.data[(y * img.step) as usize..(y * img.step) as usize + (img.width * bpp) as usize]
+                .to_vec()
+        })
+        .collect();
+    (img.header.stamp_ns, rows)
+}
+
+fn velodyne_points(
+    schema: &irispath_ingest::msgdef::Schema,
+    v: &irispath_ingest::codec::Value<'_>,
+    five: bool,
+) -> (i64, Vec<u8>) {
+    let c = PointCloud2View::from_value(schema, v).expect("cloud");
+    let f = |n: &str| c.read_f64(n).expect(n);
+    let (x, y, z, i, ring) = (f("x"), f("y"), f("z"), f("intensity"), f("ring"));
+    let mut bytes = Vec::new();
+    for k in 0..x.len() {
+        let intensity = if five {
+            i[k] as f32
+        } else {
+            (i[k] as f32 / 255.0).clamp(0.0, 1.0)
+        };
+        for val in [x[k] as f32, y[k] as f32, z[k] as f32, intensity] {
+            bytes.extend_from_slice(&val.to_le_bytes());
+        }
+        let _ = ring[k];
+    }
+    (c.header.stamp_ns, bytes)
+}
+
+fn timestamps(p: &Path) -> Vec<i64> {
+    std::fs::read_to_string(p)
+        .expect("timestamps")
+        .lines()
+        .map(kitti_time_ns)
+        .collect()
+}
+
+#[test]
+fn pykitti_raw_loads_exactly_the_source_data() {
+    let c = converted();
+    let base = c.out.join("kitti-raw");
+    let v: Value = serde_json::from_str(&peer(
+        "kitti_check.py",
+        &[
+            "raw".as_ref(),
+            base.as_os_str(),
+            "2024_03_14".as_ref(),
+            "0001".as_ref(),
+        ],
+    ))
+    .expect("json");
+    let frames = c.summary.kitti_frames;
+    assert!(frames >= 25, "{frames}");
+    assert_eq!(v["frames"].as_u64(), Some(frames as u64));
+    assert_eq!(v["oxts"].as_u64(), Some(frames as u64));
+    let drive = base.join("2024_03_14/2024_03_14_drive_0001_sync");
+    let ir = source_sums("/thermal/image_raw", image_rows);
+    let rgb = source_sums("/camera/rgb/image_raw", image_rows);
+    let velo = source_sums("/velodyne_points", |s, v| velodyne_points(s, v, false));
+    let (t0, t2, tv) = (
+        timestamps(&drive.join("image_00/timestamps.txt")),
+        timestamps(&drive.join("image_02/timestamps.txt")),
+        timestamps(&drive.join("velodyne_points/timestamps.txt")),
+    );
+    for i in 0..frames {
+        assert_eq!(v["cam0"][i]["mode"], "I;16", "image_00 is 16-bit");
+        assert_eq!(
+            v["cam0"][i]["md5"].as_str(),
+            ir.get(&t0[i]).map(String::as_str),
+            "frame {i}: IR counts kept exactly"
+        );
+        assert_eq!(
+            v["cam2"][i]["md5"].as_str(),
+            rgb.get(&t2[i]).map(String::as_str),
+            "frame {i}: RGB exact"
+        );
+        assert_eq!(
+            v["velo"][i].as_str(),
+            velo.get(&tv[i]).map(String::as_str),
+            "frame {i}: velodyne exact"
+        );
+        // Frame i of every stream is one synced frame.
+        assert!(
+            (t2[i] - t0[i]).abs() <= 25_000_000 && (tv[i] - t0[i]).abs() <= 25_000_000,
+            "frame {i}"
+        );
+    }
+    assert_eq!(v["cam0"][0]["shape"], serde_json::json!([32, 40]));
+    let packet = v["first_oxts_packet"].as_array().expect("packet");
+    assert_eq!(packet.len(), 30);
+    assert!(
+        (packet[0].as_f64().expect("lat") - 13.018).abs() < 0.01,
+        "{packet:?}"
+    );
+    // pykitti's T_cam0_velo_unrect equals the calibration's velodyne pose in the IR camera.
+    let truth_rig = c.scenario.rig();
+    let velo_in_ir = truth_rig
+        .extrinsic(irispath_synth::Frame::IrCameraOptical)
+        .inverse()
+        * truth_rig.extrinsic(irispath_synth::Frame::Velodyne);
+    let m = &v["calib"]["T_cam0_velo_unrect"];
+    let want = velo_in_ir.to_homogeneous();
+    for r in 0..3 {
+        for col in 0..4 {
+            let got = m[r][col].as_f64().expect("number");
+            assert!(
+                (got - want[(r, col)]).abs() < 1e-6,
+                "T_cam0_velo_unrect[{r}][{col}] {got} vs {}",
+                want[(r, col)]
+            );
+        }
+    }
+    let left: usize = c.summary.kitti_left_out.values().sum();
+    assert!(
+        left > 0
+            && c.summary
+                .kitti_left_out
+                .keys()
+                .any(|k| k.contains("no rgb sample")),
+        "{:?}",
+        c.summary.kitti_left_out
+    );
+}
+
+#[test]
+fn pykitti_odometry_loads_with_poses_and_tr() {
+    let c = converted();
+    let base = c.out.join("kitti-odometry");
+    let v: Value = serde_json::from_str(&peer(
+        "kitti_check.py",
+        &["odometry".as_ref(), base.as_os_str(), "00".as_ref()],
+    ))
+    .expect("json");
+    let frames = c.summary.kitti_frames;
+    assert_eq!(v["frames"].as_u64(), Some(frames as u64));
+    let poses = v["poses"].as_array().expect("poses");
+    assert_eq!(poses.len(), frames);
+    for r in 0..4 {
+        for col in 0..4 {
+            let want = if r == col { 1.0 } else { 0.0 };
+            assert!(
+                (poses[0][r][col].as_f64().expect("n") - want).abs() < 1e-9,
+                "first pose is the identity"
+            );
+        }
+    }
+    // The camera moves forward (+z of the optical frame) by roughly speed x time.
+    let last = &poses[frames - 1];
+    let z = last[2][3].as_f64().expect("z");
+    assert!(z > 1.0, "cam0 moved {z} m forward");
+    let times = v["times"].as_array().expect("times");
+    assert_eq!(times[0].as_f64(), Some(0.0));
+    assert_eq!(
+        v["cam0"][0]["md5"],
+        serde_json::from_str::<Value>(&peer(
+            "kitti_check.py",
+            &[
+                "raw".as_ref(),
+                c.out.join("kitti-raw").as_os_str(),
+                "2024_03_14".as_ref(),
+                "0001".as_ref()
+            ]
+        ))
+        .expect("json")["cam0"][0]["md5"]
+    );
+    for other in ["liosam", "wheel", "gnss"] {
+        assert!(
+            base.join(format!("poses/00_{other}.txt")).is_file()
+                || c.summary
+                    .kitti_extra_poses_left_out
+                    .iter()
+                    .any(|(s, _)| s == other),
+            "{other}"
+        );
+    }
+}
+
+#[test]
+fn nuscenes_devkit_loads_renders_and_reads_the_clouds() {
+    let c = converted();
+    let root = c.out.join("nuscenes");
+    let renders = tempfile::tempdir().expect("tmp");
+    let v: Value = serde_json::from_str(&peer(
+        "nuscenes_check.py",
+        &[
+            root.as_os_str(),
+            "v1.0-trainval".as_ref(),
+            renders.path().as_os_str(),
+        ],
+    ))
+    .expect("json");
+    assert_eq!(
+        v["samples"].as_u64(),
+        Some(c.summary.nuscenes_samples as u64)
+    );
+    assert_eq!(
+        v["sample_data"].as_u64(),
+        Some(c.summary.nuscenes_sample_data as u64)
+    );
+    assert!(c.summary.nuscenes_samples >= 5, "about 2 Hz over 3 s");
+    for ch in [
+        "CAM_FRONT",
+        "CAM_FRONT_THERMAL",
+        "LIDAR_TOP",
+        "LIDAR_FRONT_MID360",
+        "LIDAR_FRONT_HAP",
+    ] {
+        assert!(
+            v["renders"][ch].as_u64().is_some_and(|n| n > 10_000),
+            "{ch} rendered: {}",
+            v["renders"]
+        );
+    }
+    let velo = source_sums("/velodyne_points", |s, v| velodyne_points(s, v, true));
+    let clouds = v["clouds"].as_object().expect("clouds");
+    let mut checked = 0;
+    for (file, sum) in clouds {
+        if let Some(us) = file
+            .strip_prefix("samples/LIDAR_TOP/synth-day__LIDAR_TOP__")
+            .and_then(|f| f.strip_suffix(".pcd.bin"))
+        {
+            let us: i64 = us.parse().expect("timestamp");
+            let want = velo
+                .iter()
+                .find(|(t, _)| t.div_euclid(1000) == us)
+                .map(|(_, s)| s.as_str());
+            assert_eq!(Some(sum.as_str().expect("md5")), want, "{file}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, c.summary.nuscenes_samples);
+    let sizes: BTreeMap<String, Value> =
+        serde_json::from_value(v["camera_sizes"].clone()).expect("sizes");
+    assert!(
+        sizes
+            .iter()
+            .any(|(f, s)| f.contains("CAM_FRONT_THERMAL") && *s == serde_json::json!([40, 32])),
+        "{sizes:?}"
+    );
+}
+
+fn tree(root: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("dir").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(
+                    p.strip_prefix(root).expect("prefix").display().to_string(),
+                    std::fs::read(&p).expect("read"),
+                );
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn reruns_are_byte_identical_and_an_interrupted_run_finishes() {
+    let c = converted();
+    let run = Run::open(&c.manifest, &OpenOptions::default()).expect("open");
+    let dir = tempfile::tempdir().expect("tmp");
+    let again = dir.path().join("again");
+    convert(
+        &run,
+        &ConvertOptions::new(again.clone(), TARGETS.to_vec()),
+        &Silent,
+    )
+    .expect("rerun");
+    let (a, b) = (tree(&c.out), tree(&again));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (k, v) in &a {
+        assert!(b[k] == *v, "{k} differs between two conversions");
+    }
+    // Leftovers of a killed run: half the files gone, the tables gone, stale partial files.
+    let killed = dir.path().join("killed");
+    for (i, (k, v)) in a.iter().enumerate() {
+        let p = killed.join(k);
+        std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
+        if i % 2 == 0 && !k.ends_with(".json") {
+            std::fs::write(&p, v).expect("write");
+        } else if i % 5 == 1 {
+            std::fs::write(format!("{}.partial", p.display()), b"half a file").expect("write");
+        }
+    }
+    let summary = convert(
+        &run,
+        &ConvertOptions::new(killed.clone(), TARGETS.to_vec()),
+        &Silent,
+    )
+    .expect("resumed");
+    assert!(summary.partials_removed > 0);
+    let k = tree(&killed);
+    assert_eq!(k.len(), a.len(), "no partial file is left");
+    assert!(
+        k.iter().all(|(name, v)| a.get(name) == Some(v)),
+        "the rerun ends with the same bytes"
+    );
+}

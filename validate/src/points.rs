@@ -1,0 +1,197 @@
+//! Point files: N x k little-endian float32 (KITTI .bin with k = 4, nuScenes .pcd.bin with k = 5),
+//! read in bounded chunks.
+
+use std::io::Read;
+
+use rayon::prelude::*;
+
+use crate::frames::FrameFiles;
+use crate::problem::{rec, Findings};
+use crate::tree::{join, Tree};
+
+const FLOAT_BYTES: usize = 4;
+/// Points read per chunk: bounded memory whatever the file size.
+const POINTS_PER_CHUNK: usize = 16 * 1024;
+
+const CHECK_SIZE: &str = "point file size";
+const CHECK_FINITE: &str = "point values finite";
+const CHECK_RANGE: &str = "point value range";
+const CHECK_READ: &str = "point file readable";
+
+/// A rule on one column of every point.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ColumnRule {
+    /// 0-based column.
+    pub column: usize,
+    /// Smallest allowed value.
+    pub min: f32,
+    /// Largest allowed value.
+    pub max: f32,
+    /// Whether the value must be a whole number.
+    pub whole: bool,
+}
+
+/// The layout of a point file.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PointFormat {
+    /// Column names; their count is the floats per point.
+    pub columns: &'static [&'static str],
+    /// Rules on single columns.
+    pub rules: &'static [ColumnRule],
+    /// How the format is described in problems.
+    pub describe: &'static str,
+}
+
+/// KITTI velodyne_points (and irispath's mid360_points, hap_points): x y z reflectance in [0, 1].
+pub(crate) const KITTI_POINTS: PointFormat = PointFormat {
+    columns: &["x", "y", "z", "reflectance"],
+    rules: &[ColumnRule { column: 3, min: 0.0, max: 1.0, whole: false }],
+    describe: "N x 4 float32 (x y z reflectance)",
+};
+
+/// The largest ring index accepted in a nuScenes lidar file.
+const MAX_RING: f32 = 65535.0;
+
+/// nuScenes lidar `.pcd.bin`: x y z intensity ring, the ring a whole number.
+pub(crate) const NUSCENES_LIDAR: PointFormat = PointFormat {
+    columns: &["x", "y", "z", "intensity", "ring"],
+    rules: &[ColumnRule { column: 4, min: 0.0, max: MAX_RING, whole: true }],
+    describe: "N x 5 float32 (x y z intensity ring)",
+};
+
+impl PointFormat {
+    fn point_bytes(&self) -> usize {
+        self.columns.len() * FLOAT_BYTES
+    }
+}
+
+/// First offence against one rule, and how many points offend.
+#[derive(Clone, Copy, Debug, Default)]
+struct Offence {
+    first: Option<(u64, usize, f32)>,
+    points: u64,
+}
+
+impl Offence {
+    fn note(&mut self, point: u64, column: usize, value: f32) {
+        if self.first.is_none() {
+            self.first = Some((point, column, value));
+        }
+        self.points += 1;
+    }
+}
+
+/// Checks the point file `rel`: size, values, column rules (one problem per rule and file).
+pub(crate) fn check_point_file(tree: &Tree, rel: &str, format: &PointFormat, findings: &mut Findings) {
+    findings.files_checked += 1;
+    let size = match tree.size(rel) {
+        Ok(size) => size,
+        Err(e) => {
+            findings.add(CHECK_READ, rel, None, format!("a point file ({})", format.describe), e.to_string());
+            return;
+        }
+    };
+    let point_bytes = format.point_bytes() as u64;
+    let points = size / point_bytes;
+    let rest = size % point_bytes;
+    if rest != 0 {
+        findings.add(
+            CHECK_SIZE,
+            rel,
+            None,
+            format!("a size that is a multiple of {point_bytes} bytes ({})", format.describe),
+            format!("{size} bytes ({points} points and {rest} bytes)"),
+        );
+    }
+    if points == 0 {
+        findings.add(CHECK_SIZE, rel, None, "at least one point", format!("{size} bytes"));
+        return;
+    }
+    if let Err(e) = scan(tree, rel, format, points, findings) {
+        findings.add(CHECK_READ, rel, None, "a readable point file", e.to_string());
+    }
+}
+
+fn scan(
+    tree: &Tree,
+    rel: &str,
+    format: &PointFormat,
+    points: u64,
+    findings: &mut Findings,
+) -> Result<(), crate::error::ReadError> {
+    let mut file = tree.open(rel)?;
+    let width = format.columns.len();
+    let point_bytes = format.point_bytes();
+    let mut buffer = vec![0u8; POINTS_PER_CHUNK * point_bytes];
+    let mut non_finite = Offence::default();
+    let mut offences = vec![Offence::default(); format.rules.len()];
+    let mut done: u64 = 0;
+    let mut values = vec![0f32; width];
+    while done < points {
+        let chunk_points = (points - done).min(POINTS_PER_CHUNK as u64) as usize;
+        let chunk = &mut buffer[..chunk_points * point_bytes];
+        file.read_exact(chunk)?;
+        for (k, raw) in chunk.chunks_exact(point_bytes).enumerate() {
+            let point = done + k as u64;
+            for (value, bytes) in values.iter_mut().zip(raw.chunks_exact(FLOAT_BYTES)) {
+                *value = f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
+            }
+            if let Some(column) = values.iter().position(|v| !v.is_finite()) {
+                non_finite.note(point, column, values[column]);
+                continue;
+            }
+            for (rule, offence) in format.rules.iter().zip(offences.iter_mut()) {
+                let v = values[rule.column];
+                if v < rule.min || v > rule.max || (rule.whole && v.fract() != 0.0) {
+                    offence.note(point, rule.column, v);
+                }
+            }
+        }
+        done += chunk_points as u64;
+    }
+    if let Some((point, column, value)) = non_finite.first {
+        findings.add(
+            CHECK_FINITE,
+            rel,
+            rec(format!("point {point}")),
+            "finite float32 values",
+            format!("{} = {value} ({} of {points} points not finite)", format.columns[column], non_finite.points),
+        );
+    }
+    for (rule, offence) in format.rules.iter().zip(&offences) {
+        if let Some((point, column, value)) = offence.first {
+            let whole = if rule.whole { "a whole number " } else { "" };
+            findings.add(
+                CHECK_RANGE,
+                rel,
+                rec(format!("point {point}")),
+                format!("{} {whole}in [{}, {}]", format.columns[column], rule.min, rule.max),
+                format!("{value} ({} of {points} points outside)", offence.points),
+            );
+        }
+    }
+    findings.records_checked += points;
+    Ok(())
+}
+
+/// Checks every frame file of a points folder, in parallel, reporting in frame order.
+pub(crate) fn check_point_frames(
+    tree: &Tree,
+    dir: &str,
+    files: &FrameFiles,
+    format: &PointFormat,
+    findings: &mut Findings,
+) {
+    let parts: Vec<Findings> = files
+        .entries()
+        .par_iter()
+        .map(|(_, name)| {
+            let mut part = Findings::default();
+            check_point_file(tree, &join(dir, name), format, &mut part);
+            part
+        })
+        .collect();
+    for part in parts {
+        findings.absorb(part);
+    }
+}
