@@ -46,7 +46,13 @@ pub(crate) fn check_ymd(year: u32, month: u32, day: u32) -> Result<(), String> {
 pub(crate) fn looks_like_date(text: &str, sep: u8) -> bool {
     let b = text.as_bytes();
     b.len() == DATE_LEN
-        && b.iter().enumerate().all(|(i, &c)| if i == 4 || i == 7 { c == sep } else { c.is_ascii_digit() })
+        && b.iter().enumerate().all(|(i, &c)| {
+            if i == 4 || i == 7 {
+                c == sep
+            } else {
+                c.is_ascii_digit()
+            }
+        })
 }
 
 /// Parses `YYYY<sep>MM<sep>DD` into a real date.

@@ -67,7 +67,13 @@ pub(crate) fn list_frames(
     let entries = match tree.list(dir) {
         Ok(entries) => entries,
         Err(e) => {
-            findings.add(check, shown(dir), None, "a folder of frame files", e.to_string());
+            findings.add(
+                check,
+                shown(dir),
+                None,
+                "a folder of frame files",
+                e.to_string(),
+            );
             return None;
         }
     };
@@ -87,7 +93,11 @@ pub(crate) fn list_frames(
                     check,
                     &join(dir, &entry.name),
                     None,
-                    format!("only frame files named like {} ({} digits)", naming.example(), naming.digits),
+                    format!(
+                        "only frame files named like {} ({} digits)",
+                        naming.example(),
+                        naming.digits
+                    ),
                     what,
                 );
             }

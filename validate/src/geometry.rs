@@ -24,7 +24,8 @@ pub(crate) fn rows3(values: &[f64], stride: usize) -> Option<Mat3> {
 }
 
 fn det3(m: &Mat3) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
@@ -81,7 +82,10 @@ mod tests {
         assert_eq!(r.and_then(|r| rotation_defect(&r)), None);
         let mirror = rows3(&[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0], 3);
         assert!(mirror.and_then(|r| rotation_defect(&r)).is_some());
-        let stretched = rows3(&[1.0, 0.0, 0.0, 7.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.1, 0.0], 4);
+        let stretched = rows3(
+            &[1.0, 0.0, 0.0, 7.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.1, 0.0],
+            4,
+        );
         assert!(stretched.and_then(|r| rotation_defect(&r)).is_some());
         assert!(rows3(&[1.0; 8], 3).is_none());
     }

@@ -68,7 +68,13 @@ pub(crate) fn check_png_frames(
             }
         };
         if !rule.accepts(info.color) {
-            findings.add(CHECK_PIXELS, &rel, None, rule.describe(), describe_color(info.color));
+            findings.add(
+                CHECK_PIXELS,
+                &rel,
+                None,
+                rule.describe(),
+                describe_color(info.color),
+            );
         }
         match &first {
             None => first = Some((rel, info)),
@@ -78,7 +84,10 @@ pub(crate) fn check_png_frames(
                         CHECK_SIZE,
                         &rel,
                         None,
-                        format!("{}x{} like {first_rel}", first_info.width, first_info.height),
+                        format!(
+                            "{}x{} like {first_rel}",
+                            first_info.width, first_info.height
+                        ),
                         format!("{}x{}", info.width, info.height),
                     );
                 }

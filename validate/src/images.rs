@@ -37,7 +37,9 @@ pub(crate) enum ImageError {
     #[error("undecodable: {0}")]
     Decode(#[from] image::ImageError),
     /// Too large to decode within the limit.
-    #[error("{width}x{height}, {bytes} bytes decoded, over the {MAX_DECODED_IMAGE_BYTES}-byte limit")]
+    #[error(
+        "{width}x{height}, {bytes} bytes decoded, over the {MAX_DECODED_IMAGE_BYTES}-byte limit"
+    )]
     TooLarge {
         /// Width in pixels.
         width: u32,
@@ -55,11 +57,21 @@ pub(crate) fn decode_image(path: &Path, format: ImageFormat) -> Result<ImageInfo
         return Err(ReadError::IsDir.into());
     }
     let file = std::fs::File::open(path).map_err(ReadError::from)?;
-    let mut reader = ImageReader::new(BufReader::new(file)).with_guessed_format().map_err(ReadError::from)?;
+    let mut reader = ImageReader::new(BufReader::new(file))
+        .with_guessed_format()
+        .map_err(ReadError::from)?;
     match reader.format() {
         Some(found) if found == format => {}
-        Some(found) => return Err(ImageError::WrongFormat { found: format!("{found:?}") }),
-        None => return Err(ImageError::WrongFormat { found: "unrecognised".to_string() }),
+        Some(found) => {
+            return Err(ImageError::WrongFormat {
+                found: format!("{found:?}"),
+            })
+        }
+        None => {
+            return Err(ImageError::WrongFormat {
+                found: "unrecognised".to_string(),
+            })
+        }
     }
     let mut limits = Limits::default();
     limits.max_alloc = Some(MAX_DECODED_IMAGE_BYTES);
@@ -68,14 +80,22 @@ pub(crate) fn decode_image(path: &Path, format: ImageFormat) -> Result<ImageInfo
     let (width, height) = decoder.dimensions();
     let color = decoder.color_type();
     let bytes = decoder.total_bytes();
-    let too_large = ImageError::TooLarge { width, height, bytes };
+    let too_large = ImageError::TooLarge {
+        width,
+        height,
+        bytes,
+    };
     if bytes > MAX_DECODED_IMAGE_BYTES {
         return Err(too_large);
     }
     let len = usize::try_from(bytes).map_err(|_| too_large)?;
     let mut buffer = vec![0u8; len];
     decoder.read_image(&mut buffer)?;
-    Ok(ImageInfo { width, height, color })
+    Ok(ImageInfo {
+        width,
+        height,
+        color,
+    })
 }
 
 /// A pixel format in words.

@@ -36,16 +36,38 @@ pub(crate) fn parse_key_file<'a>(
     for l in &lines.lines {
         findings.records_checked += 1;
         let Some((key, value)) = l.text.split_once(':') else {
-            findings.add(check, path, line(l.number), "a `key: values` line", quote(l.text));
+            findings.add(
+                check,
+                path,
+                line(l.number),
+                "a `key: values` line",
+                quote(l.text),
+            );
             continue;
         };
         if let Some(first) = keys.get(key).map(|k: &KeyLine<'_>| k.line) {
-            findings.add(check, path, rec(key), "each key once", format!("lines {first} and {}", l.number));
+            findings.add(
+                check,
+                path,
+                rec(key),
+                "each key once",
+                format!("lines {first} and {}", l.number),
+            );
             continue;
         }
-        keys.insert(key, KeyLine { line: l.number, value });
+        keys.insert(
+            key,
+            KeyLine {
+                line: l.number,
+                value,
+            },
+        );
     }
-    KeyFile { check, path: path.to_string(), keys }
+    KeyFile {
+        check,
+        path: path.to_string(),
+        keys,
+    }
 }
 
 impl KeyFile<'_> {
@@ -53,29 +75,55 @@ impl KeyFile<'_> {
     pub fn require(&self, key: &str, what: &str, findings: &mut Findings) -> Option<KeyLine<'_>> {
         let found = self.keys.get(key).copied();
         if found.is_none() {
-            findings.add(self.check, &self.path, rec(key), format!("a `{key}:` line ({what})"), "missing");
+            findings.add(
+                self.check,
+                &self.path,
+                rec(key),
+                format!("a `{key}:` line ({what})"),
+                "missing",
+            );
         }
         found
     }
 
     /// The `count` finite numbers of `key`, reporting what is wrong with them.
     pub fn numbers(&self, key: &str, count: usize, findings: &mut Findings) -> Option<Vec<f64>> {
-        let value = self.require(key, &format!("{count} numbers"), findings)?.value;
+        let value = self
+            .require(key, &format!("{count} numbers"), findings)?
+            .value;
         match parse_numbers(value) {
             Ok(values) if values.len() == count => Some(values),
             Ok(values) => {
-                findings.add(self.check, &self.path, rec(key), format!("{count} numbers"), format!("{}", values.len()));
+                findings.add(
+                    self.check,
+                    &self.path,
+                    rec(key),
+                    format!("{count} numbers"),
+                    format!("{}", values.len()),
+                );
                 None
             }
             Err(why) => {
-                findings.add(self.check, &self.path, rec(key), format!("{count} finite numbers"), why);
+                findings.add(
+                    self.check,
+                    &self.path,
+                    rec(key),
+                    format!("{count} finite numbers"),
+                    why,
+                );
                 None
             }
         }
     }
 
     /// Reports a problem about `key`'s values.
-    pub fn complain(&self, key: &str, expected: impl Into<String>, found: impl Into<String>, findings: &mut Findings) {
+    pub fn complain(
+        &self,
+        key: &str,
+        expected: impl Into<String>,
+        found: impl Into<String>,
+        findings: &mut Findings,
+    ) {
         findings.add(self.check, &self.path, rec(key), expected, found);
     }
 }

@@ -45,7 +45,12 @@ pub(crate) struct PointFormat {
 /// KITTI velodyne_points (and irispath's mid360_points, hap_points): x y z reflectance in [0, 1].
 pub(crate) const KITTI_POINTS: PointFormat = PointFormat {
     columns: &["x", "y", "z", "reflectance"],
-    rules: &[ColumnRule { column: 3, min: 0.0, max: 1.0, whole: false }],
+    rules: &[ColumnRule {
+        column: 3,
+        min: 0.0,
+        max: 1.0,
+        whole: false,
+    }],
     describe: "N x 4 float32 (x y z reflectance)",
 };
 
@@ -55,7 +60,12 @@ const MAX_RING: f32 = 65535.0;
 /// nuScenes lidar `.pcd.bin`: x y z intensity ring, the ring a whole number.
 pub(crate) const NUSCENES_LIDAR: PointFormat = PointFormat {
     columns: &["x", "y", "z", "intensity", "ring"],
-    rules: &[ColumnRule { column: 4, min: 0.0, max: MAX_RING, whole: true }],
+    rules: &[ColumnRule {
+        column: 4,
+        min: 0.0,
+        max: MAX_RING,
+        whole: true,
+    }],
     describe: "N x 5 float32 (x y z intensity ring)",
 };
 
@@ -82,12 +92,23 @@ impl Offence {
 }
 
 /// Checks the point file `rel`: size, values, column rules (one problem per rule and file).
-pub(crate) fn check_point_file(tree: &Tree, rel: &str, format: &PointFormat, findings: &mut Findings) {
+pub(crate) fn check_point_file(
+    tree: &Tree,
+    rel: &str,
+    format: &PointFormat,
+    findings: &mut Findings,
+) {
     findings.files_checked += 1;
     let size = match tree.size(rel) {
         Ok(size) => size,
         Err(e) => {
-            findings.add(CHECK_READ, rel, None, format!("a point file ({})", format.describe), e.to_string());
+            findings.add(
+                CHECK_READ,
+                rel,
+                None,
+                format!("a point file ({})", format.describe),
+                e.to_string(),
+            );
             return;
         }
     };
@@ -99,16 +120,31 @@ pub(crate) fn check_point_file(tree: &Tree, rel: &str, format: &PointFormat, fin
             CHECK_SIZE,
             rel,
             None,
-            format!("a size that is a multiple of {point_bytes} bytes ({})", format.describe),
-            format!("{size} bytes ({points} points and {rest} bytes)"),
+            format!(
+                "a size that is a multiple of {point_bytes} bytes ({})",
+                format.describe
+            ),
+            format!("{size} bytes: {points} whole points and {rest} bytes over"),
         );
     }
     if points == 0 {
-        findings.add(CHECK_SIZE, rel, None, "at least one point", format!("{size} bytes"));
+        findings.add(
+            CHECK_SIZE,
+            rel,
+            None,
+            "at least one point",
+            format!("{size} bytes"),
+        );
         return;
     }
     if let Err(e) = scan(tree, rel, format, points, findings) {
-        findings.add(CHECK_READ, rel, None, "a readable point file", e.to_string());
+        findings.add(
+            CHECK_READ,
+            rel,
+            None,
+            "a readable point file",
+            e.to_string(),
+        );
     }
 }
 
@@ -155,7 +191,10 @@ fn scan(
             rel,
             rec(format!("point {point}")),
             "finite float32 values",
-            format!("{} = {value} ({} of {points} points not finite)", format.columns[column], non_finite.points),
+            format!(
+                "{} = {value} ({} of {points} points not finite)",
+                format.columns[column], non_finite.points
+            ),
         );
     }
     for (rule, offence) in format.rules.iter().zip(&offences) {
@@ -165,7 +204,10 @@ fn scan(
                 CHECK_RANGE,
                 rel,
                 rec(format!("point {point}")),
-                format!("{} {whole}in [{}, {}]", format.columns[column], rule.min, rule.max),
+                format!(
+                    "{} {whole}in [{}, {}]",
+                    format.columns[column], rule.min, rule.max
+                ),
                 format!("{value} ({} of {points} points outside)", offence.points),
             );
         }

@@ -36,7 +36,12 @@ impl Problem {
         expected: impl Into<String>,
         found: impl Into<String>,
     ) -> Self {
-        Problem { path: path.into(), record, expected: expected.into(), found: found.into() }
+        Problem {
+            path: path.into(),
+            record,
+            expected: expected.into(),
+            found: found.into(),
+        }
     }
 }
 
@@ -107,11 +112,6 @@ impl Findings {
         }
         self.files_checked += other.files_checked;
         self.records_checked += other.records_checked;
-    }
-
-    /// Whether nothing was found so far.
-    pub fn is_clean(&self) -> bool {
-        self.kept.is_empty()
     }
 
     /// The problems, sorted and deduplicated, each over-cap check closed by "… and N more".

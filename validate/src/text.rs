@@ -77,10 +77,16 @@ pub(crate) fn report_line_issues(
 ) {
     for issue in issues {
         match *issue {
-            LineIssue::Blank(n) => findings.add(check, path, line(n), "no blank lines", "a blank line"),
-            LineIssue::CarriageReturn(n) => {
-                findings.add(check, path, line(n), "lines ending in \"\\n\"", "\"\\r\\n\"")
+            LineIssue::Blank(n) => {
+                findings.add(check, path, line(n), "no blank lines", "a blank line")
             }
+            LineIssue::CarriageReturn(n) => findings.add(
+                check,
+                path,
+                line(n),
+                "lines ending in \"\\n\"",
+                "\"\\r\\n\"",
+            ),
             LineIssue::NoFinalNewline(n) if need_final_newline => findings.add(
                 check,
                 path,
@@ -126,7 +132,11 @@ mod tests {
         assert_eq!(lines.lines.len(), 3);
         assert_eq!(
             lines.issues,
-            vec![LineIssue::Blank(2), LineIssue::CarriageReturn(3), LineIssue::NoFinalNewline(4)]
+            vec![
+                LineIssue::Blank(2),
+                LineIssue::CarriageReturn(3),
+                LineIssue::NoFinalNewline(4)
+            ]
         );
         assert!(split_lines("").lines.is_empty());
         assert_eq!(split_lines("\n").issues, vec![LineIssue::Blank(1)]);

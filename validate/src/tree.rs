@@ -34,7 +34,9 @@ pub(crate) struct Tree {
 
 impl Tree {
     pub fn new(root: &Path) -> Self {
-        Tree { root: root.to_path_buf() }
+        Tree {
+            root: root.to_path_buf(),
+        }
     }
 
     /// The path on disk of `rel`.
@@ -62,7 +64,9 @@ impl Tree {
         for entry in fs::read_dir(&path)? {
             let entry = entry?;
             let name = entry.file_name().to_string_lossy().into_owned();
-            let kind = fs::metadata(entry.path()).map(|m| kind_of(&m)).unwrap_or(Kind::Other);
+            let kind = fs::metadata(entry.path())
+                .map(|m| kind_of(&m))
+                .unwrap_or(Kind::Other);
             entries.push(Entry { name, kind });
         }
         entries.sort_by(|a, b| a.name.cmp(&b.name));
@@ -92,9 +96,14 @@ impl Tree {
             return Err(ReadError::TooLarge { size, limit });
         }
         let mut bytes = Vec::new();
-        File::open(self.abs(rel))?.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+        File::open(self.abs(rel))?
+            .take(limit.saturating_add(1))
+            .read_to_end(&mut bytes)?;
         if bytes.len() as u64 > limit {
-            return Err(ReadError::TooLarge { size: bytes.len() as u64, limit });
+            return Err(ReadError::TooLarge {
+                size: bytes.len() as u64,
+                limit,
+            });
         }
         Ok(bytes)
     }

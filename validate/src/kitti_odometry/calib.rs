@@ -18,7 +18,13 @@ pub(crate) fn check_calib(tree: &Tree, rel: &str, findings: &mut Findings) {
     let text = match tree.read_text(rel, MAX_CALIB_BYTES) {
         Ok(text) => text,
         Err(e) => {
-            findings.add(CHECK, rel, None, "a calib.txt with P0..P3 and Tr", e.to_string());
+            findings.add(
+                CHECK,
+                rel,
+                None,
+                "a calib.txt with P0..P3 and Tr",
+                e.to_string(),
+            );
             return;
         }
     };
@@ -30,7 +36,12 @@ pub(crate) fn check_calib(tree: &Tree, rel: &str, findings: &mut Findings) {
         };
         if key == RIGID_KEY {
             if let Some(defect) = rows3(&values, ROW_STRIDE).and_then(|m| rotation_defect(&m)) {
-                file.complain(key, format!("a rigid transform, its {EXPECTED_ROTATION}"), defect, findings);
+                file.complain(
+                    key,
+                    format!("a rigid transform, its {EXPECTED_ROTATION}"),
+                    defect,
+                    findings,
+                );
             }
         }
     }

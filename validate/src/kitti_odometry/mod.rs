@@ -36,13 +36,21 @@ pub fn validate_kitti_odometry(root: &Path) -> Report {
     let sequences = list_sequences(&tree, &mut findings);
     let poses = list_poses(&tree, &mut findings);
     for seq in &sequences {
-        let files = poses.as_ref().map(|p| p.get(seq).cloned().unwrap_or_default());
+        let files = poses
+            .as_ref()
+            .map(|p| p.get(seq).cloned().unwrap_or_default());
         sequence::check_sequence(&tree, seq, files.as_deref(), &mut findings);
     }
     for (seq, files) in poses.iter().flatten() {
         if !sequences.contains(seq) {
             for file in files {
-                findings.add(CHECK_LAYOUT, &file.rel, None, format!("a {SEQUENCES}/{seq}/ folder for this pose file"), "none");
+                findings.add(
+                    CHECK_LAYOUT,
+                    &file.rel,
+                    None,
+                    format!("a {SEQUENCES}/{seq}/ folder for this pose file"),
+                    "none",
+                );
             }
         }
     }
@@ -57,7 +65,13 @@ fn list_sequences(tree: &Tree, findings: &mut Findings) -> Vec<String> {
     let entries = match tree.list(SEQUENCES) {
         Ok(entries) => entries,
         Err(e) => {
-            findings.add(CHECK_LAYOUT, SEQUENCES, None, "a sequences/ folder", e.to_string());
+            findings.add(
+                CHECK_LAYOUT,
+                SEQUENCES,
+                None,
+                "a sequences/ folder",
+                e.to_string(),
+            );
             return Vec::new();
         }
     };
@@ -66,11 +80,23 @@ fn list_sequences(tree: &Tree, findings: &mut Findings) -> Vec<String> {
         if is_sequence(&entry.name) {
             sequences.push(entry.name);
         } else {
-            findings.add(CHECK_LAYOUT, &join(SEQUENCES, &entry.name), None, "sequence folders named NN (2 digits)", "a folder of another name");
+            findings.add(
+                CHECK_LAYOUT,
+                &join(SEQUENCES, &entry.name),
+                None,
+                "sequence folders named NN (2 digits)",
+                "a folder of another name",
+            );
         }
     }
     if sequences.is_empty() {
-        findings.add(CHECK_LAYOUT, SEQUENCES, None, "at least one sequence folder NN", "none");
+        findings.add(
+            CHECK_LAYOUT,
+            SEQUENCES,
+            None,
+            "at least one sequence folder NN",
+            "none",
+        );
     }
     sequences
 }
@@ -80,7 +106,13 @@ fn list_poses(tree: &Tree, findings: &mut Findings) -> Option<BTreeMap<String, V
     let entries = match tree.list(POSES) {
         Ok(entries) => entries,
         Err(e) => {
-            findings.add(CHECK_LAYOUT, POSES, None, "a poses/ folder (one NN.txt per sequence)", e.to_string());
+            findings.add(
+                CHECK_LAYOUT,
+                POSES,
+                None,
+                "a poses/ folder (one NN.txt per sequence)",
+                e.to_string(),
+            );
             return None;
         }
     };
@@ -97,7 +129,10 @@ fn list_poses(tree: &Tree, findings: &mut Findings) -> Option<BTreeMap<String, V
         };
         match parsed {
             Some((seq, source)) if is_sequence(seq) && entry.kind == Kind::File => {
-                poses.entry(seq.to_string()).or_default().push(PoseFile { rel, source });
+                poses
+                    .entry(seq.to_string())
+                    .or_default()
+                    .push(PoseFile { rel, source });
             }
             _ => findings.add(
                 CHECK_LAYOUT,
@@ -112,5 +147,8 @@ fn list_poses(tree: &Tree, findings: &mut Findings) -> Option<BTreeMap<String, V
 }
 
 fn is_source(name: &str) -> bool {
-    !name.is_empty() && name.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+    !name.is_empty()
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
 }

@@ -1,7 +1,9 @@
 //! Pose files: 12 floats a line, the row-major 3x4 pose of cam0 frame i in cam0 frame 0; the
 //! first line the identity.
 
-use crate::geometry::{distance_from_identity, norm, rotation_defect, rows3, EXPECTED_ROTATION, ROTATION_TOLERANCE};
+use crate::geometry::{
+    distance_from_identity, norm, rotation_defect, rows3, EXPECTED_ROTATION, ROTATION_TOLERANCE,
+};
 use crate::problem::{line, Findings};
 use crate::text::{parse_numbers, report_line_issues, split_lines};
 use crate::tree::Tree;
@@ -17,7 +19,13 @@ pub(crate) fn check_poses(tree: &Tree, rel: &str, findings: &mut Findings) -> Op
     let text = match tree.read_text(rel, MAX_POSES_BYTES) {
         Ok(text) => text,
         Err(e) => {
-            findings.add(CHECK, rel, None, "a pose file, 12 floats per frame", e.to_string());
+            findings.add(
+                CHECK,
+                rel,
+                None,
+                "a pose file, 12 floats per frame",
+                e.to_string(),
+            );
             return None;
         }
     };
@@ -29,11 +37,23 @@ pub(crate) fn check_poses(tree: &Tree, rel: &str, findings: &mut Findings) -> Op
         let values = match parse_numbers(l.text) {
             Ok(values) if values.len() == VALUES => values,
             Ok(values) => {
-                findings.add(CHECK, rel, line(l.number), format!("{VALUES} numbers"), format!("{}", values.len()));
+                findings.add(
+                    CHECK,
+                    rel,
+                    line(l.number),
+                    format!("{VALUES} numbers"),
+                    format!("{}", values.len()),
+                );
                 continue;
             }
             Err(why) => {
-                findings.add(CHECK, rel, line(l.number), format!("{VALUES} finite numbers"), why);
+                findings.add(
+                    CHECK,
+                    rel,
+                    line(l.number),
+                    format!("{VALUES} finite numbers"),
+                    why,
+                );
                 continue;
             }
         };
@@ -41,10 +61,18 @@ pub(crate) fn check_poses(tree: &Tree, rel: &str, findings: &mut Findings) -> Op
             continue;
         };
         if let Some(defect) = rotation_defect(&rotation) {
-            findings.add(CHECK, rel, line(l.number), format!("a pose whose rotation part is {EXPECTED_ROTATION}"), defect);
+            findings.add(
+                CHECK,
+                rel,
+                line(l.number),
+                format!("a pose whose rotation part is {EXPECTED_ROTATION}"),
+                defect,
+            );
         }
         if i == 0 {
-            let translation: Vec<f64> = (0..3).map(|r| values[r * ROW_STRIDE + TRANSLATION_COLUMN]).collect();
+            let translation: Vec<f64> = (0..3)
+                .map(|r| values[r * ROW_STRIDE + TRANSLATION_COLUMN])
+                .collect();
             let off = distance_from_identity(&rotation).max(norm(&translation));
             if off > ROTATION_TOLERANCE {
                 findings.add(

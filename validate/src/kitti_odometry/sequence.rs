@@ -23,12 +23,25 @@ const VELODYNE: &str = "velodyne";
 const CAMERAS: [(&str, bool, PixelRule); 4] = [
     ("image_0", true, PixelRule::Gray),
     ("image_1", false, PixelRule::Gray),
-    ("image_2", false, PixelRule::Exactly(ColorType::Rgb8, "image_2 is the colour camera")),
-    ("image_3", false, PixelRule::Exactly(ColorType::Rgb8, "image_3 is the colour camera")),
+    (
+        "image_2",
+        false,
+        PixelRule::Exactly(ColorType::Rgb8, "image_2 is the colour camera"),
+    ),
+    (
+        "image_3",
+        false,
+        PixelRule::Exactly(ColorType::Rgb8, "image_3 is the colour camera"),
+    ),
 ];
 
 /// Checks `sequences/<seq>/`; `poses` are its pose files (None when poses/ is missing).
-pub(crate) fn check_sequence(tree: &Tree, seq: &str, poses: Option<&[PoseFile]>, findings: &mut Findings) {
+pub(crate) fn check_sequence(
+    tree: &Tree,
+    seq: &str,
+    poses: Option<&[PoseFile]>,
+    findings: &mut Findings,
+) {
     let dir = join(super::SEQUENCES, seq);
     calib::check_calib(tree, &join(&dir, CALIB), findings);
     let times_rel = join(&dir, TIMES);
@@ -39,14 +52,22 @@ pub(crate) fn check_sequence(tree: &Tree, seq: &str, poses: Option<&[PoseFile]>,
     }
     for (name, required, rule) in CAMERAS {
         let folder = join(&dir, name);
-        let naming = FrameNaming { digits: FRAME_DIGITS, extension: ".png" };
-        if let Some(files) = stream_files(tree, &folder, required, &naming, times, &times_rel, findings) {
+        let naming = FrameNaming {
+            digits: FRAME_DIGITS,
+            extension: ".png",
+        };
+        if let Some(files) = stream_files(
+            tree, &folder, required, &naming, times, &times_rel, findings,
+        ) {
             check_png_frames(tree, &folder, &files, rule, findings);
             counts.push((folder, files.len()));
         }
     }
     let folder = join(&dir, VELODYNE);
-    let naming = FrameNaming { digits: FRAME_DIGITS, extension: ".bin" };
+    let naming = FrameNaming {
+        digits: FRAME_DIGITS,
+        extension: ".bin",
+    };
     if let Some(files) = stream_files(tree, &folder, false, &naming, times, &times_rel, findings) {
         check_point_frames(tree, &folder, &files, &KITTI_POINTS, findings);
         counts.push((folder, files.len()));
@@ -54,7 +75,13 @@ pub(crate) fn check_sequence(tree: &Tree, seq: &str, poses: Option<&[PoseFile]>,
     if let Some(poses) = poses {
         if !poses.iter().any(|p| p.source.is_none()) {
             let rel = join(super::POSES, &format!("{seq}.txt"));
-            findings.add(CHECK_COUNTS, &rel, None, "the pose file of this sequence", "missing");
+            findings.add(
+                CHECK_COUNTS,
+                &rel,
+                None,
+                "the pose file of this sequence",
+                "missing",
+            );
         }
         for pose in poses {
             if let Some(n) = poses::check_poses(tree, &pose.rel, findings) {
@@ -67,7 +94,13 @@ pub(crate) fn check_sequence(tree: &Tree, seq: &str, poses: Option<&[PoseFile]>,
     };
     for (rel, n) in others {
         if n != expected {
-            findings.add(CHECK_COUNTS, rel, None, format!("{expected} frames, as {reference}"), format!("{n} frames"));
+            findings.add(
+                CHECK_COUNTS,
+                rel,
+                None,
+                format!("{expected} frames, as {reference}"),
+                format!("{n} frames"),
+            );
         }
     }
 }
@@ -86,15 +119,41 @@ fn stream_files(
         Some(Kind::Dir) => {}
         None if !required => return None,
         other => {
-            let found = if other.is_none() { "missing" } else { "not a folder" };
-            findings.add(CHECK_FRAMES, folder, None, "a folder of NNNNNN frame files (no data/ folder)", found);
+            let found = if other.is_none() {
+                "missing"
+            } else {
+                "not a folder"
+            };
+            findings.add(
+                CHECK_FRAMES,
+                folder,
+                None,
+                "a folder of NNNNNN frame files (no data/ folder)",
+                found,
+            );
             return None;
         }
     }
     let files = list_frames(tree, folder, naming, CHECK_FRAMES, findings)?;
     match times {
-        Some(n) => check_frames_sequence(&files, n as u64, folder, naming, times_rel, CHECK_FRAMES, findings),
-        None => check_frames_sequence(&files, files.end(), folder, naming, "the highest frame number", CHECK_FRAMES, findings),
+        Some(n) => check_frames_sequence(
+            &files,
+            n as u64,
+            folder,
+            naming,
+            times_rel,
+            CHECK_FRAMES,
+            findings,
+        ),
+        None => check_frames_sequence(
+            &files,
+            files.end(),
+            folder,
+            naming,
+            "the highest frame number",
+            CHECK_FRAMES,
+            findings,
+        ),
     }
     if files.len() == 0 {
         findings.add(CHECK_FRAMES, folder, None, "at least one frame", "0 frames");

@@ -12,7 +12,13 @@ pub(crate) fn check_times(tree: &Tree, rel: &str, findings: &mut Findings) -> Op
     let text = match tree.read_text(rel, MAX_TIMES_BYTES) {
         Ok(text) => text,
         Err(e) => {
-            findings.add(CHECK, rel, None, "a times.txt, one time in seconds per frame", e.to_string());
+            findings.add(
+                CHECK,
+                rel,
+                None,
+                "a times.txt, one time in seconds per frame",
+                e.to_string(),
+            );
             return None;
         }
     };
@@ -23,14 +29,32 @@ pub(crate) fn check_times(tree: &Tree, rel: &str, findings: &mut Findings) -> Op
     for l in &lines.lines {
         findings.records_checked += 1;
         match parse_finite(l.text.trim()) {
-            Ok(t) if t < 0.0 => findings.add(CHECK, rel, line(l.number), "seconds since the sequence start (>= 0)", l.text),
+            Ok(t) if t < 0.0 => findings.add(
+                CHECK,
+                rel,
+                line(l.number),
+                "seconds since the sequence start (>= 0)",
+                l.text,
+            ),
             Ok(t) => {
                 if let Some(before) = previous.filter(|before| t < *before) {
-                    findings.add(CHECK, rel, line(l.number), format!("non-decreasing times (after {before})"), l.text);
+                    findings.add(
+                        CHECK,
+                        rel,
+                        line(l.number),
+                        format!("non-decreasing times (after {before})"),
+                        l.text,
+                    );
                 }
                 previous = Some(t);
             }
-            Err(why) => findings.add(CHECK, rel, line(l.number), "one finite number of seconds", why),
+            Err(why) => findings.add(
+                CHECK,
+                rel,
+                line(l.number),
+                "one finite number of seconds",
+                why,
+            ),
         }
     }
     if lines.lines.is_empty() {

@@ -22,14 +22,46 @@ struct CameraKey {
 
 /// pykitti needs P_rect and R_rect for all four cameras; kitti2bag also S_rect, K and D.
 const CAMERA_KEYS: [CameraKey; 8] = [
-    CameraKey { prefix: "S", values: 2, rotation: false },
-    CameraKey { prefix: "K", values: 9, rotation: false },
-    CameraKey { prefix: "D", values: 5, rotation: false },
-    CameraKey { prefix: "R", values: 9, rotation: true },
-    CameraKey { prefix: "T", values: 3, rotation: false },
-    CameraKey { prefix: "S_rect", values: 2, rotation: false },
-    CameraKey { prefix: "R_rect", values: 9, rotation: true },
-    CameraKey { prefix: "P_rect", values: 12, rotation: false },
+    CameraKey {
+        prefix: "S",
+        values: 2,
+        rotation: false,
+    },
+    CameraKey {
+        prefix: "K",
+        values: 9,
+        rotation: false,
+    },
+    CameraKey {
+        prefix: "D",
+        values: 5,
+        rotation: false,
+    },
+    CameraKey {
+        prefix: "R",
+        values: 9,
+        rotation: true,
+    },
+    CameraKey {
+        prefix: "T",
+        values: 3,
+        rotation: false,
+    },
+    CameraKey {
+        prefix: "S_rect",
+        values: 2,
+        rotation: false,
+    },
+    CameraKey {
+        prefix: "R_rect",
+        values: 9,
+        rotation: true,
+    },
+    CameraKey {
+        prefix: "P_rect",
+        values: 12,
+        rotation: false,
+    },
 ];
 
 /// The size of one camera's frames in one drive.
@@ -75,13 +107,25 @@ fn read(tree: &Tree, rel: &str, findings: &mut Findings) -> Option<String> {
             Some(text)
         }
         Err(e) => {
-            findings.add(CHECK, rel, None, "a calibration file (pykitti needs all three)", e.to_string());
+            findings.add(
+                CHECK,
+                rel,
+                None,
+                "a calibration file (pykitti needs all three)",
+                e.to_string(),
+            );
             None
         }
     }
 }
 
-fn check_rotation(file: &KeyFile<'_>, key: &str, values: &[f64], stride: usize, findings: &mut Findings) {
+fn check_rotation(
+    file: &KeyFile<'_>,
+    key: &str,
+    values: &[f64],
+    stride: usize,
+    findings: &mut Findings,
+) {
     if let Some(defect) = rows3(values, stride).and_then(|m| rotation_defect(&m)) {
         file.complain(key, EXPECTED_ROTATION, defect, findings);
     }
@@ -111,7 +155,14 @@ fn check_cam_to_cam(file: &KeyFile<'_>, cameras: &CameraFacts, findings: &mut Fi
             let [_, k, _, _, _, s_rect, r_rect, p_rect] = values.as_slice() else {
                 continue;
             };
-            check_present_camera(file, camera, k.as_deref(), r_rect.as_deref(), p_rect.as_deref(), findings);
+            check_present_camera(
+                file,
+                camera,
+                k.as_deref(),
+                r_rect.as_deref(),
+                p_rect.as_deref(),
+                findings,
+            );
             if let Some(s_rect) = s_rect {
                 check_rect_size(file, camera, s_rect, cameras, findings);
             }
@@ -129,9 +180,11 @@ fn check_present_camera(
     p_rect: Option<&[f64]>,
     findings: &mut Findings,
 ) {
-    if let Some(k) = k {
+    if let Some(&[k0, k1, k2, k3, k4, k5, k6, k7, k8]) = k {
+        let k = [k0, k1, k2, k3, k4, k5, k6, k7, k8];
         let (fx, fy) = (k[0], k[4]);
-        let shape_ok = fx > 0.0 && fy > 0.0 && k[3] == 0.0 && k[6] == 0.0 && k[7] == 0.0 && close(k[8], 1.0);
+        let shape_ok =
+            fx > 0.0 && fy > 0.0 && k[3] == 0.0 && k[6] == 0.0 && k[7] == 0.0 && close(k[8], 1.0);
         if !shape_ok {
             file.complain(
                 &format!("K_{camera:02}"),
@@ -141,7 +194,9 @@ fn check_present_camera(
             );
         }
         if let Some(p) = p_rect {
-            let expected = [k[0], k[1], k[2], 0.0, k[3], k[4], k[5], 0.0, k[6], k[7], k[8], 0.0];
+            let expected = [
+                k[0], k[1], k[2], 0.0, k[3], k[4], k[5], 0.0, k[6], k[7], k[8], 0.0,
+            ];
             if !p.iter().zip(expected).all(|(a, b)| close(*a, b)) {
                 file.complain(
                     &format!("P_rect_{camera:02}"),
@@ -166,14 +221,23 @@ fn check_present_camera(
 }
 
 /// kitti2bag takes the camera_info width and height from S_rect.
-fn check_rect_size(file: &KeyFile<'_>, camera: usize, s_rect: &[f64], cameras: &CameraFacts, findings: &mut Findings) {
+fn check_rect_size(
+    file: &KeyFile<'_>,
+    camera: usize,
+    s_rect: &[f64],
+    cameras: &CameraFacts,
+    findings: &mut Findings,
+) {
+    let &[width, height] = s_rect else {
+        return;
+    };
     for seen in cameras.sizes.iter().filter(|s| s.camera == camera) {
         let (w, h) = seen.size;
-        if !(close(s_rect[0], f64::from(w)) && close(s_rect[1], f64::from(h))) {
+        if !(close(width, f64::from(w)) && close(height, f64::from(h))) {
             file.complain(
                 &format!("S_rect_{camera:02}"),
                 format!("{w} {h}, the size of the frames in {}", seen.dir),
-                format!("{} {}", s_rect[0], s_rect[1]),
+                format!("{width} {height}"),
                 findings,
             );
         }

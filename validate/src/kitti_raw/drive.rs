@@ -9,7 +9,12 @@ use super::streams::{check_stream, StreamKind, STREAMS};
 const CHECK_STREAMS: &str = "kitti-raw streams";
 
 /// Checks every stream of the drive folder `drive`, noting the cameras it has in `cameras`.
-pub(crate) fn check_drive(tree: &Tree, drive: &str, cameras: &mut CameraFacts, findings: &mut Findings) {
+pub(crate) fn check_drive(
+    tree: &Tree,
+    drive: &str,
+    cameras: &mut CameraFacts,
+    findings: &mut Findings,
+) {
     let mut counts: Vec<(&'static str, usize)> = Vec::new();
     for spec in &STREAMS {
         let dir = join(drive, spec.name);
@@ -17,11 +22,23 @@ pub(crate) fn check_drive(tree: &Tree, drive: &str, cameras: &mut CameraFacts, f
             Some(Kind::Dir) => {}
             None if !spec.required => continue,
             None => {
-                findings.add(CHECK_STREAMS, &dir, None, format!("a {} folder ({})", spec.name, spec.why), "missing");
+                findings.add(
+                    CHECK_STREAMS,
+                    &dir,
+                    None,
+                    format!("a {} folder ({})", spec.name, spec.why),
+                    "missing",
+                );
                 continue;
             }
             Some(_) => {
-                findings.add(CHECK_STREAMS, &dir, None, format!("a {} folder", spec.name), "not a folder");
+                findings.add(
+                    CHECK_STREAMS,
+                    &dir,
+                    None,
+                    format!("a {} folder", spec.name),
+                    "not a folder",
+                );
                 continue;
             }
         }
@@ -29,7 +46,11 @@ pub(crate) fn check_drive(tree: &Tree, drive: &str, cameras: &mut CameraFacts, f
         if let StreamKind::Camera(camera) = spec.kind {
             cameras.present[camera] = true;
             if let Some(size) = summary.image_size {
-                cameras.sizes.push(CameraSize { dir: dir.clone(), camera, size });
+                cameras.sizes.push(CameraSize {
+                    dir: dir.clone(),
+                    camera,
+                    size,
+                });
             }
         }
         if let Some(frames) = summary.frames {
@@ -45,7 +66,9 @@ pub(crate) fn check_drive(tree: &Tree, drive: &str, cameras: &mut CameraFacts, f
                 CHECK_STREAMS,
                 &join(drive, name),
                 None,
-                format!("{expected} frames, as {reference} (frame i is synced frame i in every stream)"),
+                format!(
+                    "{expected} frames, as {reference} (frame i is synced frame i in every stream)"
+                ),
                 format!("{frames} frames"),
             );
         }

@@ -34,7 +34,13 @@ fn check_root(tree: &Tree, findings: &mut Findings) {
     let entries = match tree.list("") {
         Ok(entries) => entries,
         Err(e) => {
-            findings.add(CHECK_LAYOUT, ROOT_PATH, None, "a readable folder holding <date>/ folders", e.to_string());
+            findings.add(
+                CHECK_LAYOUT,
+                ROOT_PATH,
+                None,
+                "a readable folder holding <date>/ folders",
+                e.to_string(),
+            );
             return;
         }
     };
@@ -44,7 +50,13 @@ fn check_root(tree: &Tree, findings: &mut Findings) {
             continue;
         }
         if let Err(why) = parse_date(&entry.name, DATE_SEPARATOR) {
-            findings.add(CHECK_LAYOUT, &entry.name, None, "a date folder YYYY_MM_DD naming a real day", why);
+            findings.add(
+                CHECK_LAYOUT,
+                &entry.name,
+                None,
+                "a date folder YYYY_MM_DD naming a real day",
+                why,
+            );
             continue;
         }
         dates += 1;
@@ -65,14 +77,22 @@ fn is_drive_name(date: &str, name: &str) -> bool {
     name.strip_prefix(date)
         .and_then(|rest| rest.strip_prefix(DRIVE_INFIX))
         .and_then(|rest| rest.strip_suffix(DRIVE_SUFFIX))
-        .is_some_and(|digits| digits.len() == DRIVE_DIGITS && digits.bytes().all(|b| b.is_ascii_digit()))
+        .is_some_and(|digits| {
+            digits.len() == DRIVE_DIGITS && digits.bytes().all(|b| b.is_ascii_digit())
+        })
 }
 
 fn check_date_folder(tree: &Tree, date: &str, findings: &mut Findings) {
     let entries = match tree.list(date) {
         Ok(entries) => entries,
         Err(e) => {
-            findings.add(CHECK_LAYOUT, date, None, "a readable date folder", e.to_string());
+            findings.add(
+                CHECK_LAYOUT,
+                date,
+                None,
+                "a readable date folder",
+                e.to_string(),
+            );
             return;
         }
     };
@@ -84,12 +104,28 @@ fn check_date_folder(tree: &Tree, date: &str, findings: &mut Findings) {
             drives += 1;
             drive::check_drive(tree, &rel, &mut cameras, findings);
         } else {
-            let what = if entry.kind == Kind::Dir { "a folder of another name" } else { "not a folder" };
-            findings.add(CHECK_LAYOUT, &rel, None, format!("a drive folder named {date}_drive_NNNN_sync"), what);
+            let what = if entry.kind == Kind::Dir {
+                "a folder of another name"
+            } else {
+                "not a folder"
+            };
+            findings.add(
+                CHECK_LAYOUT,
+                &rel,
+                None,
+                format!("a drive folder named {date}_drive_NNNN_sync"),
+                what,
+            );
         }
     }
     if drives == 0 {
-        findings.add(CHECK_LAYOUT, date, None, format!("at least one {date}_drive_NNNN_sync/ folder"), "none");
+        findings.add(
+            CHECK_LAYOUT,
+            date,
+            None,
+            format!("at least one {date}_drive_NNNN_sync/ folder"),
+            "none",
+        );
     }
     calib::check_calib(tree, date, &cameras, findings);
 }

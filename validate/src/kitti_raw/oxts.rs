@@ -13,9 +13,9 @@ const MAX_OXTS_BYTES: u64 = 64 * 1024;
 
 /// The 30 values of an oxts line, in order.
 const FIELDS: [&str; 30] = [
-    "lat", "lon", "alt", "roll", "pitch", "yaw", "vn", "ve", "vf", "vl", "vu", "ax", "ay", "az", "af", "al",
-    "au", "wx", "wy", "wz", "wf", "wl", "wu", "posacc", "velacc", "navstat", "numsats", "posmode", "velmode",
-    "orimode",
+    "lat", "lon", "alt", "roll", "pitch", "yaw", "vn", "ve", "vf", "vl", "vu", "ax", "ay", "az",
+    "af", "al", "au", "wx", "wy", "wz", "wf", "wl", "wu", "posacc", "velacc", "navstat", "numsats",
+    "posmode", "velmode", "orimode",
 ];
 /// The first 25 are floats, the last 5 integers.
 const FLOAT_FIELDS: usize = 25;
@@ -26,14 +26,31 @@ const LON_LIMIT: f64 = 180.0;
 pub(crate) fn check_dataformat(tree: &Tree, dir: &str, findings: &mut Findings) {
     let rel = join(dir, DATAFORMAT);
     match tree.size(&rel) {
-        Ok(0) => findings.add(CHECK, &rel, None, "a description of the 30 oxts values", "an empty file"),
+        Ok(0) => findings.add(
+            CHECK,
+            &rel,
+            None,
+            "a description of the 30 oxts values",
+            "an empty file",
+        ),
         Ok(_) => findings.files_checked += 1,
-        Err(e) => findings.add(CHECK, &rel, None, "a description of the 30 oxts values", e.to_string()),
+        Err(e) => findings.add(
+            CHECK,
+            &rel,
+            None,
+            "a description of the 30 oxts values",
+            e.to_string(),
+        ),
     }
 }
 
 /// Checks every oxts frame file (in parallel), reporting in frame order.
-pub(crate) fn check_oxts_frames(tree: &Tree, dir: &str, files: &FrameFiles, findings: &mut Findings) {
+pub(crate) fn check_oxts_frames(
+    tree: &Tree,
+    dir: &str,
+    files: &FrameFiles,
+    findings: &mut Findings,
+) {
     let parts: Vec<Findings> = files
         .entries()
         .par_iter()
@@ -61,12 +78,24 @@ fn check_oxts_file(tree: &Tree, rel: &str, findings: &mut Findings) {
     let body = text.strip_suffix('\n').unwrap_or(&text);
     if body.contains('\n') {
         let lines = body.split('\n').count();
-        findings.add(CHECK, rel, None, "exactly one line", format!("{lines} lines"));
+        findings.add(
+            CHECK,
+            rel,
+            None,
+            "exactly one line",
+            format!("{lines} lines"),
+        );
         return;
     }
     let values: Vec<&str> = body.split_ascii_whitespace().collect();
     if values.len() != FIELDS.len() {
-        findings.add(CHECK, rel, rec("line 1"), format!("{} space-separated values", FIELDS.len()), format!("{}", values.len()));
+        findings.add(
+            CHECK,
+            rel,
+            rec("line 1"),
+            format!("{} space-separated values", FIELDS.len()),
+            format!("{}", values.len()),
+        );
         return;
     }
     for (i, (value, field)) in values.iter().zip(FIELDS).enumerate() {
@@ -80,7 +109,13 @@ fn check_oxts_file(tree: &Tree, rel: &str, findings: &mut Findings) {
                         _ => None,
                     };
                     if let Some(limit) = limit.filter(|limit| v.abs() > *limit) {
-                        findings.add(CHECK, rel, record, format!("{field} in [-{limit}, {limit}] degrees"), value.to_string());
+                        findings.add(
+                            CHECK,
+                            rel,
+                            record,
+                            format!("{field} in [-{limit}, {limit}] degrees"),
+                            value.to_string(),
+                        );
                     }
                 }
                 Err(why) => findings.add(CHECK, rel, record, "a finite float", why),

@@ -46,13 +46,48 @@ pub(crate) struct StreamSpec {
 
 /// Every stream irispath writes, the sync reference (image_00) first.
 pub(crate) const STREAMS: [StreamSpec; 8] = [
-    StreamSpec { name: "image_00", kind: StreamKind::Camera(0), required: true, why: "the sync reference" },
-    StreamSpec { name: "image_01", kind: StreamKind::Camera(1), required: false, why: "" },
-    StreamSpec { name: "image_02", kind: StreamKind::Camera(2), required: false, why: "" },
-    StreamSpec { name: "image_03", kind: StreamKind::Camera(3), required: false, why: "" },
-    StreamSpec { name: "velodyne_points", kind: StreamKind::Points, required: false, why: "" },
-    StreamSpec { name: "mid360_points", kind: StreamKind::Points, required: false, why: "" },
-    StreamSpec { name: "hap_points", kind: StreamKind::Points, required: false, why: "" },
+    StreamSpec {
+        name: "image_00",
+        kind: StreamKind::Camera(0),
+        required: true,
+        why: "the sync reference",
+    },
+    StreamSpec {
+        name: "image_01",
+        kind: StreamKind::Camera(1),
+        required: false,
+        why: "",
+    },
+    StreamSpec {
+        name: "image_02",
+        kind: StreamKind::Camera(2),
+        required: false,
+        why: "",
+    },
+    StreamSpec {
+        name: "image_03",
+        kind: StreamKind::Camera(3),
+        required: false,
+        why: "",
+    },
+    StreamSpec {
+        name: "velodyne_points",
+        kind: StreamKind::Points,
+        required: false,
+        why: "",
+    },
+    StreamSpec {
+        name: "mid360_points",
+        kind: StreamKind::Points,
+        required: false,
+        why: "",
+    },
+    StreamSpec {
+        name: "hap_points",
+        kind: StreamKind::Points,
+        required: false,
+        why: "",
+    },
     StreamSpec {
         name: "oxts",
         kind: StreamKind::Oxts,
@@ -85,30 +120,61 @@ fn naming(kind: StreamKind) -> FrameNaming {
         StreamKind::Points => ".bin",
         StreamKind::Oxts => ".txt",
     };
-    FrameNaming { digits: FRAME_DIGITS, extension }
+    FrameNaming {
+        digits: FRAME_DIGITS,
+        extension,
+    }
 }
 
 /// Checks the stream folder `dir` as `spec` describes it.
-pub(crate) fn check_stream(tree: &Tree, dir: &str, spec: &StreamSpec, findings: &mut Findings) -> StreamSummary {
+pub(crate) fn check_stream(
+    tree: &Tree,
+    dir: &str,
+    spec: &StreamSpec,
+    findings: &mut Findings,
+) -> StreamSummary {
     let stamps_rel = join(dir, TIMESTAMPS);
     let stamps = check_timestamps(tree, &stamps_rel, findings);
     let naming = naming(spec.kind);
     let data = join(dir, DATA);
     let files = list_frames(tree, &data, &naming, CHECK_FRAMES, findings);
-    let frames = stamps.as_ref().map(Timestamps::len).or(files.as_ref().map(FrameFiles::len));
+    let frames = stamps
+        .as_ref()
+        .map(Timestamps::len)
+        .or(files.as_ref().map(FrameFiles::len));
     if let Some(files) = &files {
         match &stamps {
-            Some(s) => check_sequence(files, s.len() as u64, &data, &naming, &stamps_rel, CHECK_FRAMES, findings),
-            None => check_sequence(files, files.end(), &data, &naming, "the highest frame number", CHECK_FRAMES, findings),
+            Some(s) => check_sequence(
+                files,
+                s.len() as u64,
+                &data,
+                &naming,
+                &stamps_rel,
+                CHECK_FRAMES,
+                findings,
+            ),
+            None => check_sequence(
+                files,
+                files.end(),
+                &data,
+                &naming,
+                "the highest frame number",
+                CHECK_FRAMES,
+                findings,
+            ),
         }
     }
     if frames == Some(0) {
         findings.add(CHECK_FRAMES, dir, None, "at least one frame", "0 frames");
     }
-    let mut summary = StreamSummary { frames, image_size: None };
+    let mut summary = StreamSummary {
+        frames,
+        image_size: None,
+    };
     match (spec.kind, &files) {
         (StreamKind::Camera(camera), Some(files)) => {
-            summary.image_size = check_png_frames(tree, &data, files, CAMERA_PIXELS[camera], findings);
+            summary.image_size =
+                check_png_frames(tree, &data, files, CAMERA_PIXELS[camera], findings);
         }
         (StreamKind::Points, files) => {
             if let Some(files) = files {
@@ -128,7 +194,12 @@ pub(crate) fn check_stream(tree: &Tree, dir: &str, spec: &StreamSpec, findings: 
 }
 
 /// timestamps_start.txt / timestamps_end.txt, when there: same format and count, start <= end.
-fn check_scan_timestamps(tree: &Tree, dir: &str, main: Option<&Timestamps>, findings: &mut Findings) {
+fn check_scan_timestamps(
+    tree: &Tree,
+    dir: &str,
+    main: Option<&Timestamps>,
+    findings: &mut Findings,
+) {
     let mut parsed = Vec::new();
     for name in SCAN_TIMESTAMPS {
         let rel = join(dir, name);

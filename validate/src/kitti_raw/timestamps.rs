@@ -31,11 +31,21 @@ impl Timestamps {
 }
 
 /// Checks the timestamps file `rel`; None when it cannot be read.
-pub(crate) fn check_timestamps(tree: &Tree, rel: &str, findings: &mut Findings) -> Option<Timestamps> {
+pub(crate) fn check_timestamps(
+    tree: &Tree,
+    rel: &str,
+    findings: &mut Findings,
+) -> Option<Timestamps> {
     let text = match tree.read_text(rel, MAX_TIMESTAMPS_BYTES) {
         Ok(text) => text,
         Err(e) => {
-            findings.add(CHECK, rel, None, "a timestamps file, one line per frame", e.to_string());
+            findings.add(
+                CHECK,
+                rel,
+                None,
+                "a timestamps file, one line per frame",
+                e.to_string(),
+            );
             return None;
         }
     };
@@ -49,7 +59,13 @@ pub(crate) fn check_timestamps(tree: &Tree, rel: &str, findings: &mut Findings) 
         match parse_timestamp(l.text) {
             Ok(()) => {
                 if let Some(before) = previous.filter(|before| l.text < *before) {
-                    findings.add(CHECK, rel, line(l.number), format!("non-decreasing times (after {before})"), l.text);
+                    findings.add(
+                        CHECK,
+                        rel,
+                        line(l.number),
+                        format!("non-decreasing times (after {before})"),
+                        l.text,
+                    );
                 }
                 previous = Some(l.text);
                 stamps.values.push(Some((l.number, l.text.to_string())));
@@ -108,7 +124,10 @@ mod tests {
     #[test]
     fn timestamps() {
         assert!(parse_timestamp("2024-03-14 10:00:00.123456789").is_ok());
-        assert_eq!(parse_timestamp("2024-03-14 10:00:00.12345678"), Err("8 fractional digits".to_string()));
+        assert_eq!(
+            parse_timestamp("2024-03-14 10:00:00.12345678"),
+            Err("8 fractional digits".to_string())
+        );
         assert!(parse_timestamp("2024-02-30 10:00:00.123456789").is_err());
         assert!(parse_timestamp("2024-03-14 24:00:00.123456789").is_err());
         assert!(parse_timestamp("2024-03-14T10:00:00.123456789").is_err());
