@@ -41,6 +41,8 @@ enum Command {
     Poses(commands::poses::Args),
     /// Convert a run to KITTI raw, KITTI odometry and nuScenes in one pass.
     Convert(commands::convert::Args),
+    /// Check a KITTI raw, KITTI odometry or nuScenes folder against what its readers rely on.
+    Validate(commands::validate::Args),
     /// Synthesise a run and push it through every stage that exists.
     Demo(commands::demo::Args),
 }
@@ -70,6 +72,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::Convert(a) => commands::convert::run(a),
+        Command::Validate(a) => commands::validate::run(a),
         Command::Sync(a) => commands::sync::run(a),
         Command::Poses(a) => commands::poses::run(a),
     };

@@ -6,6 +6,7 @@ pub mod assemble;
 pub mod convert;
 pub mod encode;
 pub mod kitti;
+pub mod labels;
 pub mod nuscenes;
 pub mod odometry;
 pub mod output;

@@ -417,3 +417,85 @@ fn reruns_are_byte_identical_and_an_interrupted_run_finishes() {
         "the rerun ends with the same bytes"
     );
 }
+
+fn copy_tree(from: &Path, to: &Path) {
+    for (k, v) in tree(from) {
+        let p = to.join(k);
+        std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
+        std::fs::write(p, v).expect("write");
+    }
+}
+
+#[test]
+fn validators_pass_on_the_outputs_and_catch_mutations() {
+    use irispath_validate::{validate_kitti_odometry, validate_kitti_raw, validate_nuscenes};
+    let c = converted();
+    let raw = validate_kitti_raw(&c.out.join("kitti-raw"));
+    assert!(raw.ok(), "{raw}");
+    let odo = validate_kitti_odometry(&c.out.join("kitti-odometry"));
+    assert!(odo.ok(), "{odo}");
+    let nu = validate_nuscenes(&c.out.join("nuscenes"), Some("v1.0-trainval"));
+    assert!(nu.ok(), "{nu}");
+    let dir = tempfile::tempdir().expect("tmp");
+    let m = dir.path();
+    copy_tree(&c.out, m);
+    let drive = m.join("kitti-raw/2024_03_14/2024_03_14_drive_0001_sync");
+    // Delete a frame file; truncate a cloud.
+    std::fs::remove_file(drive.join("image_02/data/0000000003.png")).expect("rm");
+    let bin = drive.join("velodyne_points/data/0000000005.bin");
+    let len = std::fs::metadata(&bin).expect("meta").len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&bin)
+        .expect("open")
+        .set_len(len - 6)
+        .expect("truncate");
+    let r = validate_kitti_raw(&m.join("kitti-raw"));
+    let has = |path: &str| r.problems.iter().any(|p| p.path.ends_with(path));
+    assert!(has("image_02/data/0000000003.png"), "{r}");
+    assert!(has("velodyne_points/data/0000000005.bin"), "{r}");
+    // Break a token; reorder a chain.
+    let sd_path = m.join("nuscenes/v1.0-trainval/sample_data.json");
+    let mut sd: Vec<Value> =
+        serde_json::from_slice(&std::fs::read(&sd_path).expect("read")).expect("json");
+    sd[3]["sample_token"] = Value::String("0".repeat(32));
+    let (a, b) = (sd[10]["next"].clone(), sd[11]["next"].clone());
+    sd[10]["next"] = b;
+    sd[11]["next"] = a;
+    std::fs::write(&sd_path, serde_json::to_vec(&sd).expect("json")).expect("write");
+    let r = validate_nuscenes(&m.join("nuscenes"), None);
+    let t3 = sd[3]["token"].as_str().expect("token").to_string();
+    assert!(
+        r.problems
+            .iter()
+            .any(|p| p.path.ends_with("sample_data.json")
+                && p.record
+                    .as_deref()
+                    .is_some_and(|x| x.contains(&t3) || x.contains("sample_data[3]"))),
+        "{r}"
+    );
+    let t10 = sd[10]["token"].as_str().expect("token").to_string();
+    assert!(
+        r.problems.iter().any(|p| p
+            .record
+            .as_deref()
+            .is_some_and(|x| x.contains(&t10) || x.contains("sample_data[10]"))),
+        "{r}"
+    );
+    // KITTI odometry: a pose line removed.
+    let poses = m.join("kitti-odometry/poses/00.txt");
+    let text = std::fs::read_to_string(&poses).expect("read");
+    std::fs::write(
+        &poses,
+        text.lines()
+            .skip(1)
+            .map(|l| format!("{l}\n"))
+            .collect::<String>(),
+    )
+    .expect("write");
+    let r = validate_kitti_odometry(&m.join("kitti-odometry"));
+    assert!(
+        r.problems.iter().any(|p| p.path.ends_with("poses/00.txt")),
+        "{r}"
+    );
+}

@@ -1,5 +1,6 @@
 //! `irispath demo`: synthesises a run and pushes it through every stage that exists: ingest
-//! (every recording format, fully verified), then the run stages (check, sync, odometry).
+//! (every recording format, fully verified), the run stages (check, sync, odometry), then the
+//! conversion to KITTI raw, KITTI odometry and nuScenes, each checked by its validator.
 
 use crate::commands::synth::{parse_size, synthesise};
 use crate::exit;
@@ -97,6 +98,40 @@ fn run_stage(manifest: &Path) -> anyhow::Result<bool> {
     Ok(problems.is_empty() && odometry.unavailable.is_empty() && synced.report.complete_frames > 0)
 }
 
+/// Conversion to every layout, then the independent validators on what was written.
+fn convert_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
+    use irispath_converters::convert::{convert, ConvertOptions, Silent, Target};
+    println!("== convert {}", manifest.display());
+    let run = Run::open(manifest, &OpenOptions::default())?;
+    let targets = vec![Target::KittiRaw, Target::KittiOdometry, Target::Nuscenes];
+    let summary = convert(
+        &run,
+        &ConvertOptions::new(out.to_path_buf(), targets),
+        &Silent,
+    )?;
+    print!("{}", text::convert_summary(&summary));
+    let mut ok = true;
+    for (layout, dir) in [
+        (
+            crate::commands::validate::Layout::KittiRaw,
+            out.join("kitti-raw"),
+        ),
+        (
+            crate::commands::validate::Layout::KittiOdometry,
+            out.join("kitti-odometry"),
+        ),
+        (
+            crate::commands::validate::Layout::Nuscenes,
+            out.join("nuscenes"),
+        ),
+    ] {
+        let report = crate::commands::validate::validate(layout, &dir, None);
+        println!("{report}");
+        ok &= report.ok();
+    }
+    Ok(ok)
+}
+
 pub fn run(a: Args) -> anyhow::Result<u8> {
     if a.out.exists() {
         std::fs::remove_dir_all(&a.out).with_context(|| format!("clearing {}", a.out.display()))?;
@@ -104,7 +139,8 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let (manifest, ingest_failed) = ingest_stage(&a)?;
     let run_ok = run_stage(&manifest)?;
-    Ok(if ingest_failed || !run_ok {
+    let convert_ok = convert_stage(&manifest, &a.out.join("datasets"))?;
+    Ok(if ingest_failed || !run_ok || !convert_ok {
         exit::VERIFY_FAILED
     } else {
         exit::SUCCESS

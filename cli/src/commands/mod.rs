@@ -8,6 +8,7 @@ pub mod poses;
 pub mod run;
 pub mod sync;
 pub mod synth;
+pub mod validate;
 
 use irispath_ingest::{OpenOptions, Recording};
 use std::path::PathBuf;

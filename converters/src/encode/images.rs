@@ -40,49 +40,50 @@ pub fn decode_image(v: &ImageView<'_>) -> Result<DecodedImage, EncodeError> {
             })
             .collect()
     };
-    let (format, data) =
-        match v.encoding.as_str() {
-            "mono8" | "8UC1" => (PixelFormat::Gray8, rows(1)?.concat()),
-            "mono16" | "16UC1" => {
-                let mut out = Vec::with_capacity(w * h * 2);
-                for r in rows(2)? {
-                    for px in r.chunks_exact(2) {
-                        let value = if v.is_bigendian {
-                            u16::from_be_bytes([px[0], px[1]])
-                        } else {
-                            u16::from_le_bytes([px[0], px[1]])
-                        };
-                        out.extend_from_slice(&value.to_be_bytes());
-                    }
+    let (format, data) = match v.encoding.as_str() {
+        "mono8" | "8UC1" => (PixelFormat::Gray8, rows(1)?.concat()),
+        "mono16" | "16UC1" => {
+            let mut out = Vec::with_capacity(w * h * 2);
+            for r in rows(2)? {
+                for px in r.chunks_exact(2) {
+                    let value = if v.is_bigendian {
+                        u16::from_be_bytes([px[0], px[1]])
+                    } else {
+                        u16::from_le_bytes([px[0], px[1]])
+                    };
+                    out.extend_from_slice(&value.to_be_bytes());
                 }
-                (PixelFormat::Gray16, out)
             }
-            "rgb8" => (PixelFormat::Rgb8, rows(3)?.concat()),
-            "bgr8" => (
-                PixelFormat::Rgb8,
-                rows(3)?
-                    .iter()
-                    .flat_map(|r| r.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]))
-                    .collect(),
-            ),
-            "rgba8" => (
-                PixelFormat::Rgb8,
-                rows(4)?
-                    .iter()
-                    .flat_map(|r| r.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]))
-                    .collect(),
-            ),
-            "bgra8" => (
-                PixelFormat::Rgb8,
-                rows(4)?
-                    .iter()
-                    .flat_map(|r| r.chunks_exact(4).flat_map(|p| [p[2], p[1], p[0]]))
-                    .collect(),
-            ),
-            other => return Err(EncodeError::Unsupported(format!(
+            (PixelFormat::Gray16, out)
+        }
+        "rgb8" => (PixelFormat::Rgb8, rows(3)?.concat()),
+        "bgr8" => (
+            PixelFormat::Rgb8,
+            rows(3)?
+                .iter()
+                .flat_map(|r| r.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]))
+                .collect(),
+        ),
+        "rgba8" => (
+            PixelFormat::Rgb8,
+            rows(4)?
+                .iter()
+                .flat_map(|r| r.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]))
+                .collect(),
+        ),
+        "bgra8" => (
+            PixelFormat::Rgb8,
+            rows(4)?
+                .iter()
+                .flat_map(|r| r.chunks_exact(4).flat_map(|p| [p[2], p[1], p[0]]))
+                .collect(),
+        ),
+        other => {
+            return Err(EncodeError::Unsupported(format!(
                 "image encoding `{other}` (mono8, mono16, rgb8, bgr8, rgba8, bgra8 are written)"
-            ))),
-        };
+            )))
+        }
+    };
     Ok(DecodedImage {
         width: v.width,
         height: v.height,

@@ -1,0 +1,3 @@
+//! Pseudo-labels.
+
+pub mod psd;
