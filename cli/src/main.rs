@@ -41,6 +41,8 @@ enum Command {
     Poses(commands::poses::Args),
     /// Convert a run to KITTI raw, KITTI odometry and nuScenes in one pass.
     Convert(commands::convert::Args),
+    /// The IMU-based traversability cost of the terrain under the robot, tied to image patches (Parquet).
+    Labels(commands::labels::Args),
     /// Check a KITTI raw, KITTI odometry or nuScenes folder against what its readers rely on.
     Validate(commands::validate::Args),
     /// Synthesise a run and push it through every stage that exists.
@@ -73,6 +75,7 @@ fn main() -> ExitCode {
         Command::Run(a) => commands::run::run(a),
         Command::Convert(a) => commands::convert::run(a),
         Command::Validate(a) => commands::validate::run(a),
+        Command::Labels(a) => commands::labels::run(a),
         Command::Sync(a) => commands::sync::run(a),
         Command::Poses(a) => commands::poses::run(a),
     };

@@ -270,3 +270,33 @@ pub fn convert_summary(s: &irispath_converters::convert::ConvertSummary) -> Stri
     }
     out
 }
+
+/// The label summary as text: per camera how many windows have a patch, and the cost range.
+pub fn label_summary(
+    s: &irispath_converters::labels::LabelSummary,
+    rows: &[irispath_converters::labels::LabelRow],
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{}: {} windows, {} rows, {} images",
+        s.table.display(),
+        s.windows,
+        s.rows,
+        s.images
+    );
+    for (cam, n) in &s.seen {
+        let _ = writeln!(out, "  {cam}: {n} windows with a patch");
+    }
+    for (why, n) in &s.left_out {
+        let _ = writeln!(out, "  left out {n}: {why}");
+    }
+    let costs: Vec<f64> = rows.iter().map(|r| r.window.cost).collect();
+    if let (Some(lo), Some(hi)) = (
+        costs.iter().copied().reduce(f64::min),
+        costs.iter().copied().reduce(f64::max),
+    ) {
+        let _ = writeln!(out, "  cost {lo:.4} .. {hi:.4}");
+    }
+    out
+}

@@ -13,6 +13,7 @@ pub mod output;
 pub mod problem;
 pub mod run;
 pub mod sync;
+pub mod table;
 
 pub use problem::Problem;
 pub use run::{Run, RunError};

@@ -4,6 +4,7 @@ pub mod cat;
 pub mod convert;
 pub mod demo;
 pub mod inspect;
+pub mod labels;
 pub mod poses;
 pub mod run;
 pub mod sync;

@@ -5,8 +5,8 @@
 
 mod kitti_out;
 mod nuscenes_out;
-mod pass;
-mod plan;
+pub(crate) mod pass;
+pub(crate) mod plan;
 
 use crate::assemble::{load_sources, sync_options, synchronise_run};
 use crate::kitti::KittiMapping;
@@ -22,6 +22,10 @@ pub enum Target {
     KittiRaw,
     KittiOdometry,
     Nuscenes,
+    /// The images pseudo-labels refer to (`irispath labels`).
+    Labels,
+    /// RGB-IR pairs (`irispath pairs`).
+    Pairs,
 }
 
 impl Target {
@@ -31,10 +35,12 @@ impl Target {
             Target::KittiRaw => "kitti-raw",
             Target::KittiOdometry => "kitti-odometry",
             Target::Nuscenes => "nuscenes",
+            Target::Labels => "labels",
+            Target::Pairs => "pairs",
         }
     }
 
-    /// Parses a command-line name.
+    /// Parses a `convert --to` name (the dataset layouts; labels and pairs have their own commands).
     pub fn parse(s: &str) -> Option<Target> {
         [Target::KittiRaw, Target::KittiOdometry, Target::Nuscenes]
             .into_iter()

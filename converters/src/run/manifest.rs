@@ -186,6 +186,14 @@ impl Default for OdometrySection {
     }
 }
 
+/// `[ground]`: the ground plane in the vehicle frame.
+#[derive(Clone, Debug, Default, Deserialize)]
+pub struct GroundSection {
+    /// Height of the ground in the vehicle frame, metres (base_link above ground: negative).
+    #[serde(default)]
+    pub z_m: f64,
+}
+
 #[derive(Deserialize)]
 struct Document {
     run: RunSection,
@@ -199,6 +207,10 @@ struct Document {
     sync: SyncSection,
     #[serde(default)]
     odometry: OdometrySection,
+    #[serde(default)]
+    ground: GroundSection,
+    #[serde(default)]
+    pairs: serde_json::Value,
 }
 
 /// A loaded, validated run manifest.
@@ -215,6 +227,10 @@ pub struct RunManifest {
     pub calibration: CalibrationSection,
     pub sync: SyncSection,
     pub odometry: OdometrySection,
+    /// Height of the ground plane in the vehicle frame.
+    pub ground_z_m: f64,
+    /// The `[pairs]` table as written (read by the pairs stage).
+    pub pairs: serde_json::Value,
 }
 
 /// Converts TOML to JSON for schema validation (datetimes become RFC 3339 strings).
@@ -360,6 +376,8 @@ impl RunManifest {
             calibration: doc.calibration,
             sync: doc.sync,
             odometry: doc.odometry,
+            ground_z_m: doc.ground.z_m,
+            pairs: doc.pairs,
         })
     }
 

@@ -30,12 +30,16 @@ pub fn manifest_text(scenario: &Scenario, recording_name: &str, run_id: &str) ->
          temperature_c = {temp:.1}\n\
          weather = \"clear\"\n\
          lighting = \"{lighting}\"\n\
-         notes = \"synthetic run, {seconds} s\"\n",
+         notes = \"synthetic run, {seconds} s\"\n\
+         \n\
+         [ground]\n\
+         z_m = {ground:.3}\n",
         seed = scenario.config().seed,
         start = crate::time::start_iso_ist(night),
         temp = if night { NIGHT_TEMPERATURE_C } else { DAY_TEMPERATURE_C },
         lighting = if night { "night" } else { "day" },
         seconds = scenario.config().seconds,
+        ground = -crate::rig::BASE_HEIGHT_M,
     )
 }
 
