@@ -41,6 +41,8 @@ enum Command {
     Poses(commands::poses::Args),
     /// Convert a run to KITTI raw, KITTI odometry and nuScenes in one pass.
     Convert(commands::convert::Args),
+    /// Calibrated RGB-IR pairs: IR as recorded, its 8-bit rendering, RGB warped into the IR camera.
+    Pairs(commands::pairs::Args),
     /// The IMU-based traversability cost of the terrain under the robot, tied to image patches (Parquet).
     Labels(commands::labels::Args),
     /// Check a KITTI raw, KITTI odometry or nuScenes folder against what its readers rely on.
@@ -76,6 +78,7 @@ fn main() -> ExitCode {
         Command::Convert(a) => commands::convert::run(a),
         Command::Validate(a) => commands::validate::run(a),
         Command::Labels(a) => commands::labels::run(a),
+        Command::Pairs(a) => commands::pairs::run(a),
         Command::Sync(a) => commands::sync::run(a),
         Command::Poses(a) => commands::poses::run(a),
     };

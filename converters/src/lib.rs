@@ -10,6 +10,7 @@ pub mod labels;
 pub mod nuscenes;
 pub mod odometry;
 pub mod output;
+pub mod pairs;
 pub mod problem;
 pub mod run;
 pub mod sync;

@@ -1,6 +1,7 @@
 //! `irispath demo`: synthesises a run and pushes it through every stage that exists: ingest
 //! (every recording format, fully verified), the run stages (check, sync, odometry), then the
-//! conversion to KITTI raw, KITTI odometry and nuScenes, each checked by its validator.
+//! conversion to KITTI raw, KITTI odometry and nuScenes, each checked by its validator, then
+//! the RGB-IR pairs and the pseudo-labels with a summary per terrain.
 
 use crate::commands::synth::{parse_size, synthesise};
 use crate::exit;
@@ -20,10 +21,10 @@ pub struct Args {
     #[arg(long, default_value = "irispath-demo")]
     pub out: PathBuf,
     /// Length of the synthetic run.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = 20.0)]
     pub seconds: f64,
     /// RGB size of the synthetic run (the full rig is 2048x1536).
-    #[arg(long, default_value = "512x384", value_parser = parse_size)]
+    #[arg(long, default_value = "256x192", value_parser = parse_size)]
     pub rgb_size: (u32, u32),
 }
 
@@ -132,6 +133,92 @@ fn convert_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
     Ok(ok)
 }
 
+/// RGB-IR pairs and pseudo-labels, with the mean cost per true terrain class of the run.
+fn labels_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
+    use irispath_converters::convert::Silent;
+    use irispath_converters::labels::{write_labels, LabelOptions};
+    use irispath_converters::pairs::{
+        write_pairs, PairsOptions, WarpModel, HIGH_PERCENTILE, LOW_PERCENTILE,
+    };
+    println!("== pairs and labels {}", manifest.display());
+    let run = Run::open(manifest, &OpenOptions::default())?;
+    let warp = WarpModel::Ground {
+        z_m: run.manifest.ground_z_m,
+    };
+    let (_, pairs) = write_pairs(
+        &run,
+        &PairsOptions {
+            out: out.join("pairs"),
+            warp,
+            ir8_low_percentile: LOW_PERCENTILE,
+            ir8_high_percentile: HIGH_PERCENTILE,
+        },
+        &Silent,
+    )?;
+    println!(
+        "{}: {} pairs, {:.1}% of IR pixels with an RGB source",
+        pairs.table.display(),
+        pairs.pairs,
+        pairs.mean_coverage * 100.0
+    );
+    let opts = LabelOptions {
+        ground_z_m: run.manifest.ground_z_m,
+        ..LabelOptions::default()
+    };
+    let (rows, summary) = write_labels(&run, &out.join("labels/labels.parquet"), &opts, &Silent)?;
+    print!("{}", text::label_summary(&summary, &rows));
+    // The synthetic truth says which terrain each window drove on.
+    let truth_path = irispath_synth::recording::truth_path(&run.manifest.recordings[0]);
+    let truth: irispath_synth::Truth = serde_json::from_slice(
+        &std::fs::read(&truth_path).with_context(|| truth_path.display().to_string())?,
+    )?;
+    let scenario = irispath_synth::Scenario::from_truth(&truth)?;
+    // Windows that stay on one class from start to end; the others cross a boundary.
+    let class_at = |t: i64| {
+        let p = scenario
+            .trajectory()
+            .pose_at(t.max(0) as u64)
+            .translation
+            .vector;
+        scenario.world().class_at(p.x, p.y).0
+    };
+    let mut per: std::collections::BTreeMap<Option<u8>, (usize, f64)> =
+        std::collections::BTreeMap::new();
+    for r in rows
+        .iter()
+        .filter(|r| r.camera == irispath_ingest::role::SensorRole::Rgb)
+    {
+        let (s0, s1) = (r.window.window_start_ns, r.window.window_end_ns);
+        let c = class_at(s0);
+        let one = (0..=10).all(|k| class_at(s0 + (s1 - s0) * k / 10) == c);
+        let e = per.entry(one.then_some(c)).or_default();
+        e.0 += 1;
+        e.1 += r.window.cost;
+    }
+    println!("  terrain (true class under the robot)   windows   mean cost   vibration RMS m/s^2");
+    for (c, (n, sum)) in &per {
+        match c {
+            Some(c) => {
+                let class = &scenario.world().classes()[*c as usize];
+                println!(
+                    "  {:38} {:>7}   {:>9.4}   {:>6.2}",
+                    class.name,
+                    n,
+                    sum / *n as f64,
+                    class.vibration_rms
+                );
+            }
+            None => println!(
+                "  {:38} {:>7}   {:>9.4}",
+                "(window crosses a class boundary)",
+                n,
+                sum / *n as f64
+            ),
+        }
+    }
+    Ok(pairs.pairs > 0 && summary.rows > 0)
+}
+
 pub fn run(a: Args) -> anyhow::Result<u8> {
     if a.out.exists() {
         std::fs::remove_dir_all(&a.out).with_context(|| format!("clearing {}", a.out.display()))?;
@@ -140,9 +227,11 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
     let (manifest, ingest_failed) = ingest_stage(&a)?;
     let run_ok = run_stage(&manifest)?;
     let convert_ok = convert_stage(&manifest, &a.out.join("datasets"))?;
-    Ok(if ingest_failed || !run_ok || !convert_ok {
-        exit::VERIFY_FAILED
-    } else {
+    let labels_ok = labels_stage(&manifest, &a.out)?;
+    let ok = !ingest_failed && run_ok && convert_ok && labels_ok;
+    Ok(if ok {
         exit::SUCCESS
+    } else {
+        exit::VERIFY_FAILED
     })
 }

@@ -5,6 +5,7 @@ pub mod convert;
 pub mod demo;
 pub mod inspect;
 pub mod labels;
+pub mod pairs;
 pub mod poses;
 pub mod run;
 pub mod sync;

@@ -15,6 +15,8 @@ pub enum PixelFormat {
     /// 16-bit counts, native values (not bytes).
     Gray16,
     Rgb8,
+    /// RGB plus alpha (warped images: alpha 0 where there is no source pixel).
+    Rgba8,
 }
 
 /// An image in memory, rows packed.
@@ -133,6 +135,7 @@ pub fn png(img: &DecodedImage) -> Result<Vec<u8>, EncodeError> {
             PixelFormat::Gray8 => (png::ColorType::Grayscale, png::BitDepth::Eight),
             PixelFormat::Gray16 => (png::ColorType::Grayscale, png::BitDepth::Sixteen),
             PixelFormat::Rgb8 => (png::ColorType::Rgb, png::BitDepth::Eight),
+            PixelFormat::Rgba8 => (png::ColorType::Rgba, png::BitDepth::Eight),
         };
         enc.set_color(color);
         enc.set_depth(depth);
@@ -154,8 +157,10 @@ pub fn jpeg(img: &DecodedImage) -> Result<Vec<u8>, EncodeError> {
     let color = match img.format {
         PixelFormat::Gray8 => image::ExtendedColorType::L8,
         PixelFormat::Rgb8 => image::ExtendedColorType::Rgb8,
-        PixelFormat::Gray16 => {
-            return Err(EncodeError::Unsupported("JPEG of a 16-bit image".into()))
+        PixelFormat::Gray16 | PixelFormat::Rgba8 => {
+            return Err(EncodeError::Unsupported(
+                "JPEG of a 16-bit or RGBA image".into(),
+            ))
         }
     };
     let mut out = Vec::new();
