@@ -57,6 +57,40 @@ pub fn peer(script: &str, args: &[&std::ffi::OsStr]) -> String {
     try_peer(script, args).unwrap_or_else(|e| panic!("{script} failed: {e}"))
 }
 
+/// A synthetic run of `seconds` at `rgb_size` written as `dir/run.*` in `format`.
+pub fn synth_run(
+    dir: &Path,
+    seconds: f64,
+    rgb_size: (u32, u32),
+    format: irispath_ingest::writer::OutputFormat,
+) -> (
+    irispath_synth::Scenario,
+    irispath_synth::recording::WrittenRun,
+) {
+    use irispath_synth::recording::{write_recording, RecordingOptions};
+    let scenario =
+        irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(seconds, false, rgb_size))
+            .expect("scenario");
+    let name = if format.is_folder() {
+        "run"
+    } else if format == irispath_ingest::writer::OutputFormat::Mcap {
+        "run.mcap"
+    } else {
+        "run.bag"
+    };
+    let written = write_recording(
+        &scenario,
+        &dir.join(name),
+        &RecordingOptions {
+            format,
+            rgb_jpeg: false,
+        },
+        &|_, _| {},
+    )
+    .expect("synthetic run");
+    (scenario, written)
+}
+
 /// One decoded message as both sides print it.
 #[derive(Clone, Debug)]
 pub struct Dumped {

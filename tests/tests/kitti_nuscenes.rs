@@ -4,13 +4,12 @@
 
 use irispath_converters::convert::{convert, ConvertOptions, ConvertSummary, Silent, Target};
 use irispath_converters::Run;
-use irispath_e2e::peer;
+use irispath_e2e::{peer, synth_run};
 use irispath_ingest::codec::decode;
 use irispath_ingest::views::{ImageView, MessageView, PointCloud2View};
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
-use irispath_synth::recording::{write_recording, RecordingOptions};
-use irispath_synth::{Scenario, SynthConfig};
+use irispath_synth::Scenario;
 use md5::{Digest, Md5};
 use serde_json::Value;
 use std::collections::{BTreeMap, HashMap};
@@ -31,17 +30,7 @@ fn converted() -> &'static Converted {
     static C: OnceLock<Converted> = OnceLock::new();
     C.get_or_init(|| {
         let dir = tempfile::tempdir().expect("tmp");
-        let scenario = Scenario::new(&SynthConfig::new(3.0, false, (128, 96))).expect("scenario");
-        let w = write_recording(
-            &scenario,
-            &dir.path().join("run.bag"),
-            &RecordingOptions {
-                format: OutputFormat::Ros1,
-                rgb_jpeg: false,
-            },
-            &|_, _| {},
-        )
-        .expect("run");
+        let (scenario, w) = synth_run(dir.path(), 3.0, (128, 96), OutputFormat::Ros1);
         let out = dir.path().join("out");
         let run = Run::open(&w.manifest, &OpenOptions::default()).expect("open");
         let summary = convert(

@@ -5,12 +5,11 @@
 use irispath_converters::convert::Silent;
 use irispath_converters::labels::{write_labels, LabelOptions, LabelRow};
 use irispath_converters::Run;
-use irispath_e2e::peer;
+use irispath_e2e::{peer, synth_run};
 use irispath_ingest::role::SensorRole;
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
-use irispath_synth::recording::{write_recording, RecordingOptions};
-use irispath_synth::{Scenario, SensorId, SynthConfig};
+use irispath_synth::{Scenario, SensorId};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
@@ -28,17 +27,7 @@ fn labelled() -> &'static Labelled {
     L.get_or_init(|| {
         let dir = tempfile::tempdir().expect("tmp");
         // 20 s: the synthetic route crosses every terrain class in that time.
-        let scenario = Scenario::new(&SynthConfig::new(20.0, false, (96, 72))).expect("scenario");
-        let w = write_recording(
-            &scenario,
-            &dir.path().join("run.bag"),
-            &RecordingOptions {
-                format: OutputFormat::Ros1Lz4,
-                rgb_jpeg: false,
-            },
-            &|_, _| {},
-        )
-        .expect("run");
+        let (scenario, w) = synth_run(dir.path(), 20.0, (96, 72), OutputFormat::Ros1Lz4);
         let run = Run::open(&w.manifest, &OpenOptions::default()).expect("open");
         let opts = LabelOptions {
             ground_z_m: run.manifest.ground_z_m,

@@ -5,11 +5,9 @@ use irispath_converters::assemble::{odometry_report, synchronise_run};
 use irispath_converters::odometry::{absolute_error, relative_error_per_metre, write_tum};
 use irispath_converters::run::load_calibration;
 use irispath_converters::Run;
-use irispath_e2e::peer;
+use irispath_e2e::{peer, synth_run};
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
-use irispath_synth::recording::{write_recording, RecordingOptions};
-use irispath_synth::{Scenario, SynthConfig};
 
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1e-12)
@@ -18,17 +16,7 @@ fn close(a: f64, b: f64) -> bool {
 #[test]
 fn ate_and_rpe_match_evo() {
     let dir = tempfile::tempdir().expect("tmp");
-    let scenario = Scenario::new(&SynthConfig::new(6.0, false, (96, 72))).expect("scenario");
-    let w = write_recording(
-        &scenario,
-        &dir.path().join("r.bag"),
-        &RecordingOptions {
-            format: OutputFormat::Ros1Lz4,
-            rgb_jpeg: false,
-        },
-        &|_, _| {},
-    )
-    .expect("run");
+    let (_, w) = synth_run(dir.path(), 6.0, (96, 72), OutputFormat::Ros1Lz4);
     let run = Run::open(&w.manifest, &OpenOptions::default()).expect("open");
     let cal = load_calibration(&run).expect("calibration");
     let synced = synchronise_run(&run).expect("sync");

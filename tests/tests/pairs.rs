@@ -8,11 +8,10 @@ use irispath_converters::pairs::{
     LOW_PERCENTILE,
 };
 use irispath_converters::Run;
-use irispath_e2e::peer;
+use irispath_e2e::{peer, synth_run};
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
-use irispath_synth::recording::{write_recording, RecordingOptions};
-use irispath_synth::{Scenario, SensorId, SynthConfig};
+use irispath_synth::{Scenario, SensorId};
 use serde_json::Value;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -27,17 +26,7 @@ fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
         let dir = tempfile::tempdir().expect("tmp");
-        let scenario = Scenario::new(&SynthConfig::new(2.0, false, (384, 288))).expect("scenario");
-        let w = write_recording(
-            &scenario,
-            &dir.path().join("run.bag"),
-            &RecordingOptions {
-                format: OutputFormat::Ros1,
-                rgb_jpeg: false,
-            },
-            &|_, _| {},
-        )
-        .expect("run");
+        let (scenario, w) = synth_run(dir.path(), 2.0, (384, 288), OutputFormat::Ros1);
         Fixture {
             manifest: w.manifest,
             dir,

@@ -3,7 +3,6 @@
 
 use super::run::open;
 use crate::exit;
-use irispath_converters::convert::{Progress, Target};
 use irispath_converters::labels::psd::{Detrend, Integration, Window};
 use irispath_converters::labels::{write_labels, LabelOptions};
 use std::path::PathBuf;
@@ -82,20 +81,6 @@ pub fn options(a: &Args, manifest_ground_z: f64) -> anyhow::Result<LabelOptions>
     })
 }
 
-struct Bar(indicatif::ProgressBar);
-
-impl Progress for Bar {
-    fn planned(&self, _: Target, total: u64) {
-        self.0.set_length(total);
-    }
-    fn advance(&self, _: Target, n: u64) {
-        self.0.inc(n);
-    }
-    fn finished(&self, _: Target) {
-        self.0.finish_and_clear();
-    }
-}
-
 pub fn run(a: Args) -> anyhow::Result<u8> {
     let run = open(&a.manifest)?;
     let opts = options(&a, run.manifest.ground_z_m)?;
@@ -103,7 +88,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
         &run,
         &a.output,
         &opts,
-        &Bar(crate::progress::bar("labels", 0)),
+        &crate::progress::Single::new("labels"),
     )?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);

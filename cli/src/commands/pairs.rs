@@ -2,7 +2,6 @@
 
 use super::run::open;
 use crate::exit;
-use irispath_converters::convert::{Progress, Target};
 use irispath_converters::pairs::{
     write_pairs, PairsOptions, WarpModel, HIGH_PERCENTILE, LOW_PERCENTILE,
 };
@@ -46,20 +45,6 @@ pub struct Args {
     pub json: bool,
 }
 
-struct Bar(indicatif::ProgressBar);
-
-impl Progress for Bar {
-    fn planned(&self, _: Target, total: u64) {
-        self.0.set_length(total);
-    }
-    fn advance(&self, _: Target, n: u64) {
-        self.0.inc(n);
-    }
-    fn finished(&self, _: Target) {
-        self.0.finish_and_clear();
-    }
-}
-
 pub fn run(a: Args) -> anyhow::Result<u8> {
     let run = open(&a.manifest)?;
     let warp = match a.warp {
@@ -77,7 +62,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
         ir8_low_percentile: a.ir8_low,
         ir8_high_percentile: a.ir8_high,
     };
-    let (_, summary) = write_pairs(&run, &opts, &Bar(crate::progress::bar("pairs", 0)))?;
+    let (_, summary) = write_pairs(&run, &opts, &crate::progress::Single::new("pairs"))?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {

@@ -8,12 +8,12 @@ use crate::encode::{
     CloudSource,
 };
 use crate::output::write_atomic;
-use crate::run::{Run, RunError};
+use crate::run::Run;
+use crate::sync::role_messages;
 use irispath_ingest::codec::decode;
 use irispath_ingest::codec::Encoding;
 use irispath_ingest::container::Payload;
 use irispath_ingest::msgdef::Schema;
-use irispath_ingest::role::SensorRole;
 use irispath_ingest::views::{
     CompressedImageView, ImageView, LivoxCustomView, MessageView, PointCloud2View,
 };
@@ -142,30 +142,11 @@ pub(crate) fn run(
     plan: &Plan,
     progress: &dyn Progress,
 ) -> Result<BTreeMap<Target, u64>, ConvertError> {
-    let roles = plan.roles();
-    let mut by_conn: HashMap<usize, SensorRole> = HashMap::new();
-    for r in &roles {
-        for &c in &run.role(*r)?.connections {
-            by_conn.insert(c, *r);
-        }
-    }
-    let conns: Vec<usize> = {
-        let mut c: Vec<usize> = by_conn.keys().copied().collect();
-        c.sort_unstable();
-        c
-    };
-    let mut ordinals: HashMap<SensorRole, usize> = HashMap::new();
     let mut batch: Vec<Job<'_>> = Vec::new();
     let mut bytes = 0usize;
     let mut written = BTreeMap::new();
-    for m in run.recording.messages(Some(&conns)) {
-        let m = m.map_err(RunError::from)?;
-        let Some(&role) = by_conn.get(&m.conn_index) else {
-            continue;
-        };
-        let ord = ordinals.entry(role).or_insert(0);
-        let ordinal = *ord;
-        *ord += 1;
+    for item in role_messages(run, &plan.roles())? {
+        let (role, ordinal, m) = item?;
         let Some(outputs) = plan.wants.get(&(role, ordinal)) else {
             continue;
         };

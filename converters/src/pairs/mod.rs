@@ -21,7 +21,7 @@ use crate::encode::{
 };
 use crate::output::write_atomic;
 use crate::run::{load_calibration, role_frames, Run, RunError};
-use crate::sync::{collect_streams, synchronise, Frame, SyncOptions};
+use crate::sync::{collect_streams, role_messages, synchronise, Frame, SyncOptions};
 use irispath_calib::CameraModel;
 use irispath_ingest::codec::{decode, Encoding};
 use irispath_ingest::container::Payload;
@@ -306,15 +306,6 @@ pub fn write_pairs(
         }
     }
     progress.planned(Target::Pairs, frames.len() as u64 * 3);
-    let mut by_conn: HashMap<usize, SensorRole> = HashMap::new();
-    for r in &roles {
-        for &c in &run.role(*r)?.connections {
-            by_conn.insert(c, *r);
-        }
-    }
-    let mut conns: Vec<usize> = by_conn.keys().copied().collect();
-    conns.sort_unstable();
-    let mut ordinals: HashMap<SensorRole, usize> = HashMap::new();
     let mut held: HashMap<(SensorRole, usize), Arc<Message>> = HashMap::new();
     let mut next_frame = 0usize;
     let mut rows = Vec::new();
@@ -347,14 +338,8 @@ pub fn write_pairs(
         ready.clear();
         Ok(())
     };
-    for m in run.recording.messages(Some(&conns)) {
-        let m = m.map_err(RunError::from)?;
-        let Some(&role) = by_conn.get(&m.conn_index) else {
-            continue;
-        };
-        let ord = ordinals.entry(role).or_insert(0);
-        let ordinal = *ord;
-        *ord += 1;
+    for item in role_messages(run, &roles)? {
+        let (role, ordinal, m) = item?;
         if !uses.contains_key(&(role, ordinal)) {
             continue;
         }

@@ -4,8 +4,10 @@
 
 mod matcher;
 mod report;
+mod role_messages;
 mod stamps;
 
 pub use matcher::{synchronise, Frame, SyncOptions, Synced};
 pub use report::{percentile, Gap, PartnerStats, StreamStats, SyncReport};
+pub use role_messages::{role_messages, RoleMessages};
 pub use stamps::{collect_streams, Sample, Stream, ABSURD_SKEW_NS};

@@ -1,6 +1,7 @@
 //! The time line of each role: one sample per message, stamped by its header (record time
 //! where the header stamp is zero or absurd, with a warning) or by record time.
 
+use super::role_messages::role_messages;
 use crate::run::manifest::StampSource;
 use crate::run::{Run, RunError};
 use irispath_ingest::codec::decode;
@@ -41,29 +42,21 @@ pub fn collect_streams(
     roles: &[SensorRole],
     source: StampSource,
 ) -> Result<BTreeMap<SensorRole, Stream>, RunError> {
-    let mut by_conn: BTreeMap<usize, SensorRole> = BTreeMap::new();
     let mut streams: BTreeMap<SensorRole, Stream> = BTreeMap::new();
     for &role in roles {
-        let rt = run.role(role)?;
-        for &c in &rt.connections {
-            by_conn.insert(c, role);
-        }
+        let topic = run.role(role)?.topic.clone();
         streams.insert(
             role,
             Stream {
                 role,
-                topic: rt.topic.clone(),
+                topic,
                 samples: Vec::new(),
                 header_fallbacks: 0,
             },
         );
     }
-    let conns: Vec<usize> = by_conn.keys().copied().collect();
-    for m in run.recording.messages(Some(&conns)) {
-        let m = m?;
-        let Some(&role) = by_conn.get(&m.conn_index) else {
-            continue;
-        };
+    for item in role_messages(run, roles)? {
+        let (role, ordinal, m) = item?;
         let Some(stream) = streams.get_mut(&role) else {
             continue;
         };
@@ -86,7 +79,6 @@ pub fn collect_streams(
             }
             None => (log, false),
         };
-        let ordinal = stream.samples.len();
         stream.samples.push(Sample {
             ordinal,
             conn: m.conn_index,

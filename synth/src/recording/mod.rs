@@ -155,21 +155,7 @@ pub fn write_recording(
     let schedule = scenario.schedule();
     let mut writer = RecordingWriter::create(out, opts.format)?;
     let mut topics: BTreeMap<SensorId, Topic> = BTreeMap::new();
-    for sensor in [
-        SensorId::TfStatic,
-        SensorId::Rgb,
-        SensorId::RgbInfo,
-        SensorId::Ir,
-        SensorId::IrInfo,
-        SensorId::Velodyne,
-        SensorId::Mid360,
-        SensorId::Hap,
-        SensorId::Imu,
-        SensorId::Gnss,
-        SensorId::Wheel,
-        SensorId::FastLio2,
-        SensorId::LioSam,
-    ] {
+    for sensor in SensorId::ALL {
         let (ty, latched) = topic_type(sensor, opts);
         let type_name =
             TypeName::parse(ty).ok_or_else(|| RecordingError::Truth(format!("bad type {ty}")))?;
