@@ -133,6 +133,21 @@ fn velodyne_points(
     (c.header.stamp_ns, bytes)
 }
 
+/// x y z intensity of any PointCloud2 (no ring field needed).
+fn velodyne_points_xyz_i(
+    schema: &irispath_ingest::msgdef::Schema,
+    v: &irispath_ingest::codec::Value<'_>,
+) -> (i64, Vec<u8>) {
+    let c = PointCloud2View::from_value(schema, v).expect("cloud");
+    let f = |n: &str| c.read_f64(n).expect(n);
+    let (x, y, z, i) = (f("x"), f("y"), f("z"), f("intensity"));
+    let bytes = (0..x.len())
+        .flat_map(|k| [x[k] as f32, y[k] as f32, z[k] as f32, i[k] as f32])
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    (c.header.stamp_ns, bytes)
+}
+
 fn timestamps(p: &Path) -> Vec<i64> {
     std::fs::read_to_string(p)
         .expect("timestamps")
@@ -335,6 +350,41 @@ fn nuscenes_devkit_loads_renders_and_reads_the_clouds() {
         }
     }
     assert_eq!(checked, c.summary.nuscenes_samples);
+    // The Livox clouds too: Mid360 CustomMsg (reflectivity as intensity) and HAP PointCloud2.
+    let mid360 = source_sums("/livox/lidar", |s, v| {
+        let l = irispath_ingest::views::LivoxCustomView::from_value(s, v).expect("livox");
+        let bytes = l
+            .points()
+            .flat_map(|p| [p.x, p.y, p.z, f32::from(p.reflectivity)])
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        (l.header.stamp_ns, bytes)
+    });
+    let hap = source_sums("/livox/hap/points", |s, v| velodyne_points_xyz_i(s, v));
+    for (prefix, sums) in [
+        (
+            "samples/LIDAR_FRONT_MID360/synth-day__LIDAR_FRONT_MID360__",
+            &mid360,
+        ),
+        ("samples/LIDAR_FRONT_HAP/synth-day__LIDAR_FRONT_HAP__", &hap),
+    ] {
+        let mut n = 0;
+        for (file, sum) in clouds {
+            if let Some(us) = file
+                .strip_prefix(prefix)
+                .and_then(|f| f.strip_suffix(".pcd.bin"))
+            {
+                let us: i64 = us.parse().expect("timestamp");
+                let want = sums
+                    .iter()
+                    .find(|(t, _)| t.div_euclid(1000) == us)
+                    .map(|(_, s)| s.as_str());
+                assert_eq!(Some(sum.as_str().expect("md5")), want, "{file}");
+                n += 1;
+            }
+        }
+        assert_eq!(n, c.summary.nuscenes_samples, "{prefix}");
+    }
     let sizes: BTreeMap<String, Value> =
         serde_json::from_value(v["camera_sizes"].clone()).expect("sizes");
     assert!(

@@ -190,3 +190,22 @@ fn patch_centres_lie_on_the_footprint_class() {
         "{agree} of {total} patch centres on the footprint's class"
     );
 }
+
+#[test]
+fn labels_are_deterministic() {
+    let l = labelled();
+    let manifest = irispath_synth::recording::manifest_path(&l.recording);
+    let run = Run::open(&manifest, &OpenOptions::default()).expect("open");
+    let opts = LabelOptions {
+        ground_z_m: run.manifest.ground_z_m,
+        ..LabelOptions::default()
+    };
+    let dir = tempfile::tempdir().expect("tmp");
+    let again = dir.path().join("labels.parquet");
+    let (rows, _) = write_labels(&run, &again, &opts, &Silent).expect("labels");
+    assert_eq!(rows, l.rows);
+    assert!(
+        std::fs::read(&again).expect("read") == std::fs::read(&l.table).expect("read"),
+        "same bytes"
+    );
+}
