@@ -106,24 +106,8 @@ pub struct CloudData {
     pub is_dense: bool,
 }
 
-/// One `livox_ros_driver2/CustomPoint`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LivoxPoint {
-    /// Nanoseconds since the scan's timebase.
-    pub offset_time: u32,
-    /// Metres, sensor frame.
-    pub x: f32,
-    /// Metres, sensor frame.
-    pub y: f32,
-    /// Metres, sensor frame.
-    pub z: f32,
-    /// 0..255.
-    pub reflectivity: u8,
-    /// Livox tag (0: normal return).
-    pub tag: u8,
-    /// Laser line.
-    pub line: u8,
-}
+/// One `livox_ros_driver2/CustomPoint`: the type the ingest views decode to.
+pub use irispath_ingest::views::LivoxPoint;
 
 /// `livox_ros_driver2/CustomMsg` content (point_num = points.len()).
 #[derive(Clone, Debug, PartialEq)]

@@ -154,15 +154,22 @@ fn read_scalar(datatype: u8, b: &[u8], big: bool) -> Option<f64> {
     })
 }
 
-/// One Livox point.
+/// One `livox_ros_driver2/CustomPoint`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LivoxPoint {
+    /// Nanoseconds since the scan's timebase.
     pub offset_time: u32,
+    /// Metres, sensor frame.
     pub x: f32,
+    /// Metres, sensor frame.
     pub y: f32,
+    /// Metres, sensor frame.
     pub z: f32,
+    /// 0..255.
     pub reflectivity: u8,
+    /// Livox tag (0: normal return).
     pub tag: u8,
+    /// Laser line.
     pub line: u8,
 }
 
