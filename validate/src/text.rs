@@ -1,6 +1,7 @@
 //! Lines of the small text files the layouts use, and how to show a value in a problem.
 
 use crate::problem::{line, Findings};
+use crate::tree::Tree;
 
 /// Longest excerpt of a value shown in a problem.
 const MAX_SHOWN_CHARS: usize = 80;
@@ -32,6 +33,28 @@ pub(crate) struct Lines<'a> {
     pub lines: Vec<Line<'a>>,
     /// What is wrong with the line structure.
     pub issues: Vec<LineIssue>,
+}
+
+/// Reads the text file `rel` (at most `limit` bytes) for `check` and counts it as checked; when
+/// it cannot be read (missing, too large, not UTF-8) records a problem expecting `expected`.
+pub(crate) fn read_checked(
+    tree: &Tree,
+    rel: &str,
+    limit: u64,
+    check: &'static str,
+    expected: &str,
+    findings: &mut Findings,
+) -> Option<String> {
+    match tree.read_text(rel, limit) {
+        Ok(text) => {
+            findings.files_checked += 1;
+            Some(text)
+        }
+        Err(e) => {
+            findings.add(check, rel, None, expected, e.to_string());
+            None
+        }
+    }
 }
 
 /// Cuts `text` into lines ending in "\n"; blank lines are left out and reported.

@@ -3,6 +3,7 @@
 use crate::geometry::{rotation_defect, rows3, EXPECTED_ROTATION};
 use crate::kitti_text::parse_key_file;
 use crate::problem::Findings;
+use crate::text::read_checked;
 use crate::tree::Tree;
 
 const CHECK: &str = "kitti-odometry calibration";
@@ -15,20 +16,16 @@ const ROW_STRIDE: usize = 4;
 
 /// Checks the calib.txt at `rel`.
 pub(crate) fn check_calib(tree: &Tree, rel: &str, findings: &mut Findings) {
-    let text = match tree.read_text(rel, MAX_CALIB_BYTES) {
-        Ok(text) => text,
-        Err(e) => {
-            findings.add(
-                CHECK,
-                rel,
-                None,
-                "a calib.txt with P0..P3 and Tr",
-                e.to_string(),
-            );
-            return;
-        }
+    let Some(text) = read_checked(
+        tree,
+        rel,
+        MAX_CALIB_BYTES,
+        CHECK,
+        "a calib.txt with P0..P3 and Tr",
+        findings,
+    ) else {
+        return;
     };
-    findings.files_checked += 1;
     let file = parse_key_file(&text, CHECK, rel, findings);
     for key in KEYS {
         let Some(values) = file.numbers(key, VALUES, findings) else {

@@ -5,7 +5,7 @@ use crate::geometry::{
     distance_from_identity, norm, rotation_defect, rows3, EXPECTED_ROTATION, ROTATION_TOLERANCE,
 };
 use crate::problem::{line, Findings};
-use crate::text::{parse_numbers, report_line_issues, split_lines};
+use crate::text::{parse_numbers, read_checked, report_line_issues, split_lines};
 use crate::tree::Tree;
 
 const CHECK: &str = "kitti-odometry poses";
@@ -16,20 +16,16 @@ const TRANSLATION_COLUMN: usize = 3;
 
 /// Checks the pose file `rel`; returns its frame count, None when unreadable.
 pub(crate) fn check_poses(tree: &Tree, rel: &str, findings: &mut Findings) -> Option<usize> {
-    let text = match tree.read_text(rel, MAX_POSES_BYTES) {
-        Ok(text) => text,
-        Err(e) => {
-            findings.add(
-                CHECK,
-                rel,
-                None,
-                "a pose file, 12 floats per frame",
-                e.to_string(),
-            );
-            return None;
-        }
+    let Some(text) = read_checked(
+        tree,
+        rel,
+        MAX_POSES_BYTES,
+        CHECK,
+        "a pose file, 12 floats per frame",
+        findings,
+    ) else {
+        return None;
     };
-    findings.files_checked += 1;
     let lines = split_lines(&text);
     report_line_issues(findings, CHECK, rel, &lines.issues, false);
     for (i, l) in lines.lines.iter().enumerate() {

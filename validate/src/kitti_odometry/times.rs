@@ -1,7 +1,7 @@
 //! times.txt: seconds since the sequence start, one per line, non-decreasing.
 
 use crate::problem::{line, Findings};
-use crate::text::{parse_finite, report_line_issues, split_lines};
+use crate::text::{parse_finite, read_checked, report_line_issues, split_lines};
 use crate::tree::Tree;
 
 const CHECK: &str = "kitti-odometry times";
@@ -9,20 +9,16 @@ const MAX_TIMES_BYTES: u64 = 256 * 1024 * 1024;
 
 /// Checks times.txt at `rel`; returns its frame count, None when unreadable.
 pub(crate) fn check_times(tree: &Tree, rel: &str, findings: &mut Findings) -> Option<usize> {
-    let text = match tree.read_text(rel, MAX_TIMES_BYTES) {
-        Ok(text) => text,
-        Err(e) => {
-            findings.add(
-                CHECK,
-                rel,
-                None,
-                "a times.txt, one time in seconds per frame",
-                e.to_string(),
-            );
-            return None;
-        }
+    let Some(text) = read_checked(
+        tree,
+        rel,
+        MAX_TIMES_BYTES,
+        CHECK,
+        "a times.txt, one time in seconds per frame",
+        findings,
+    ) else {
+        return None;
     };
-    findings.files_checked += 1;
     let lines = split_lines(&text);
     report_line_issues(findings, CHECK, rel, &lines.issues, false);
     let mut previous: Option<f64> = None;

@@ -3,6 +3,7 @@
 use crate::geometry::{close, rotation_defect, rows3, EXPECTED_ROTATION};
 use crate::kitti_text::{parse_key_file, KeyFile};
 use crate::problem::Findings;
+use crate::text::read_checked;
 use crate::tree::{join, Tree};
 
 const CHECK: &str = "kitti-raw calibration";
@@ -101,22 +102,8 @@ pub(crate) fn check_calib(tree: &Tree, date: &str, cameras: &CameraFacts, findin
 }
 
 fn read(tree: &Tree, rel: &str, findings: &mut Findings) -> Option<String> {
-    match tree.read_text(rel, MAX_CALIB_BYTES) {
-        Ok(text) => {
-            findings.files_checked += 1;
-            Some(text)
-        }
-        Err(e) => {
-            findings.add(
-                CHECK,
-                rel,
-                None,
-                "a calibration file (pykitti needs all three)",
-                e.to_string(),
-            );
-            None
-        }
-    }
+    let expected = "a calibration file (pykitti needs all three)";
+    read_checked(tree, rel, MAX_CALIB_BYTES, CHECK, expected, findings)
 }
 
 fn check_rotation(

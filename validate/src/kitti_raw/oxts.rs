@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use crate::frames::FrameFiles;
 use crate::problem::{rec, Findings};
-use crate::text::{parse_finite, quote};
+use crate::text::{parse_finite, quote, read_checked};
 use crate::tree::{join, Tree};
 
 const CHECK: &str = "kitti-raw oxts";
@@ -66,14 +66,10 @@ pub(crate) fn check_oxts_frames(
 }
 
 fn check_oxts_file(tree: &Tree, rel: &str, findings: &mut Findings) {
-    let text = match tree.read_text(rel, MAX_OXTS_BYTES) {
-        Ok(text) => text,
-        Err(e) => {
-            findings.add(CHECK, rel, None, "one oxts line", e.to_string());
-            return;
-        }
+    let Some(text) = read_checked(tree, rel, MAX_OXTS_BYTES, CHECK, "one oxts line", findings)
+    else {
+        return;
     };
-    findings.files_checked += 1;
     findings.records_checked += 1;
     let body = text.strip_suffix('\n').unwrap_or(&text);
     if body.contains('\n') {

@@ -3,7 +3,7 @@
 
 use crate::dates::{check_ymd, digits};
 use crate::problem::{line, Findings};
-use crate::text::{quote, report_line_issues, split_lines};
+use crate::text::{quote, read_checked, report_line_issues, split_lines};
 use crate::tree::Tree;
 
 const CHECK: &str = "kitti-raw timestamps";
@@ -36,20 +36,16 @@ pub(crate) fn check_timestamps(
     rel: &str,
     findings: &mut Findings,
 ) -> Option<Timestamps> {
-    let text = match tree.read_text(rel, MAX_TIMESTAMPS_BYTES) {
-        Ok(text) => text,
-        Err(e) => {
-            findings.add(
-                CHECK,
-                rel,
-                None,
-                "a timestamps file, one line per frame",
-                e.to_string(),
-            );
-            return None;
-        }
+    let Some(text) = read_checked(
+        tree,
+        rel,
+        MAX_TIMESTAMPS_BYTES,
+        CHECK,
+        "a timestamps file, one line per frame",
+        findings,
+    ) else {
+        return None;
     };
-    findings.files_checked += 1;
     let lines = split_lines(&text);
     report_line_issues(findings, CHECK, rel, &lines.issues, true);
     let mut stamps = Timestamps::default();
