@@ -9,7 +9,7 @@
 //!   density or spectrum scaling, mean or bias-corrected median over the segments.
 //! - [`band_area`]: trapezoid or rectangle rule over the bins inside a band.
 //!
-//! The peer test `converters/tests/welch_scipy.rs` checks every combination against SciPy itself
+//! The peer test `tests/tests/welch_scipy.rs` checks every combination against SciPy itself
 //! (`tests/peers/welch_check.py`).
 
 mod detrend;

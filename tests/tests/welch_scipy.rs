@@ -6,10 +6,10 @@
 use irispath_converters::labels::psd::{
     band_area, welch, Detrend, Integration, Psd, WelchOptions, Window,
 };
+use irispath_e2e::{python, repo};
 use serde_json::{json, Value};
 use std::f64::consts::PI;
 use std::io::Write;
-use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 /// The agreement the test requires (relative).
@@ -21,28 +21,6 @@ const NOISE_FLOOR: f64 = 1e-12;
 /// Bins above this fraction of their case's peak are reported separately (the ones that carry
 /// the band areas).
 const SIGNIFICANT: f64 = 1e-6;
-
-/// The peer Python: $IRISPATH_PYTHON, else the venv scripts/peers.sh creates. Missing is a
-/// failure, never a skip.
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("IRISPATH_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let p = repo().join("target/peers/venv/bin/python");
-    assert!(
-        p.is_file(),
-        "peer Python not found at {}: run scripts/peers.sh (or set IRISPATH_PYTHON)",
-        p.display()
-    );
-    p
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(Path::to_path_buf)
-        .expect("repository root")
-}
 
 /// splitmix64 uniforms and Box-Muller normals, seeded.
 struct Rng(u64);
