@@ -3,8 +3,6 @@
 
 use std::io::Read;
 
-use rayon::prelude::*;
-
 use crate::frames::FrameFiles;
 use crate::problem::{rec, Findings};
 use crate::tree::{join, Tree};
@@ -224,16 +222,7 @@ pub(crate) fn check_point_frames(
     format: &PointFormat,
     findings: &mut Findings,
 ) {
-    let parts: Vec<Findings> = files
-        .entries()
-        .par_iter()
-        .map(|(_, name)| {
-            let mut part = Findings::default();
-            check_point_file(tree, &join(dir, name), format, &mut part);
-            part
-        })
-        .collect();
-    for part in parts {
-        findings.absorb(part);
-    }
+    findings.check_each(&files.entries(), |(_, name), part| {
+        check_point_file(tree, &join(dir, name), format, part);
+    });
 }

@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// The most problems a report lists for one kind of check; the rest are counted in a final
@@ -95,6 +96,22 @@ impl Findings {
         *count += 1;
         if *count <= MAX_PROBLEMS_PER_CHECK as u64 {
             self.kept.push((check, problem));
+        }
+    }
+
+    /// Runs `check` on every item in parallel, each into findings of its own, and takes them
+    /// over in item order, so the report does not depend on scheduling.
+    pub fn check_each<T: Sync>(&mut self, items: &[T], check: impl Fn(&T, &mut Findings) + Sync) {
+        let parts: Vec<Findings> = items
+            .par_iter()
+            .map(|item| {
+                let mut part = Findings::default();
+                check(item, &mut part);
+                part
+            })
+            .collect();
+        for part in parts {
+            self.absorb(part);
         }
     }
 

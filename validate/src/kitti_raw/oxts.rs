@@ -1,7 +1,5 @@
 //! oxts: `dataformat.txt` and one line of 30 values per `data/NNNNNNNNNN.txt`.
 
-use rayon::prelude::*;
-
 use crate::frames::FrameFiles;
 use crate::problem::{rec, Findings};
 use crate::text::{parse_finite, quote, read_checked};
@@ -51,18 +49,9 @@ pub(crate) fn check_oxts_frames(
     files: &FrameFiles,
     findings: &mut Findings,
 ) {
-    let parts: Vec<Findings> = files
-        .entries()
-        .par_iter()
-        .map(|(_, name)| {
-            let mut part = Findings::default();
-            check_oxts_file(tree, &join(dir, name), &mut part);
-            part
-        })
-        .collect();
-    for part in parts {
-        findings.absorb(part);
-    }
+    findings.check_each(&files.entries(), |(_, name), part| {
+        check_oxts_file(tree, &join(dir, name), part);
+    });
 }
 
 fn check_oxts_file(tree: &Tree, rel: &str, findings: &mut Findings) {

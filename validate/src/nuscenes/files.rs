@@ -1,12 +1,10 @@
 //! The files the tables name: sample_data files (names, folders, contents) and map masks.
 
-use image::{ColorType, ImageFormat};
-use rayon::prelude::*;
-
 use crate::images::{decode_image, describe_color};
 use crate::points::{check_point_file, NUSCENES_LIDAR};
 use crate::problem::Findings;
 use crate::tree::{Kind, Tree};
+use image::{ColorType, ImageFormat};
 
 use super::records::{Modality, SampleData};
 use super::tables::Tables;
@@ -27,19 +25,9 @@ const NAME_SEPARATOR: &str = "__";
 
 /// Checks every file the tables name (sample_data files in parallel).
 pub(crate) fn check_files(tree: &Tree, t: &Tables, f: &mut Findings) {
-    let parts: Vec<Findings> = t
-        .sample_data
-        .records
-        .par_iter()
-        .map(|sd| {
-            let mut part = Findings::default();
-            check_sample_data(tree, t, sd, &mut part);
-            part
-        })
-        .collect();
-    for part in parts {
-        f.absorb(part);
-    }
+    f.check_each(&t.sample_data.records, |sd, part| {
+        check_sample_data(tree, t, sd, part)
+    });
     for map in &t.map.records {
         let Some(filename) = map.filename.as_deref() else {
             continue;
