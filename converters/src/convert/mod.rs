@@ -134,6 +134,18 @@ pub enum ConvertError {
     Data(String),
 }
 
+impl ConvertError {
+    /// The decoded definition of `m`'s connection, or why it has none (naming the topic).
+    pub(crate) fn schema_of(
+        m: &irispath_ingest::Message<'_>,
+    ) -> Result<std::sync::Arc<irispath_ingest::msgdef::Schema>, ConvertError> {
+        let c = &m.connection;
+        c.schema
+            .clone()
+            .map_err(|e| ConvertError::Data(format!("{}: {e}", c.info.topic)))
+    }
+}
+
 /// Converts `run` to every target of `opts`.
 pub fn convert(
     run: &Run,

@@ -150,11 +150,7 @@ pub(crate) fn run(
         let Some(outputs) = plan.wants.get(&(role, ordinal)) else {
             continue;
         };
-        let schema = m
-            .connection
-            .schema
-            .clone()
-            .map_err(|e| ConvertError::Data(format!("{}: {e}", m.connection.info.topic)))?;
+        let schema = ConvertError::schema_of(&m)?;
         bytes += m.data.len();
         batch.push(Job {
             schema,

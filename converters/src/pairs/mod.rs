@@ -343,11 +343,7 @@ pub fn write_pairs(
         if !uses.contains_key(&(role, ordinal)) {
             continue;
         }
-        let schema = m
-            .connection
-            .schema
-            .clone()
-            .map_err(|e| ConvertError::Data(format!("{}: {e}", m.connection.info.topic)))?;
+        let schema = ConvertError::schema_of(&m)?;
         held.insert(
             (role, ordinal),
             Arc::new(Message {
