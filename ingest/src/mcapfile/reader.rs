@@ -83,6 +83,19 @@ fn message_header(body: &[u8]) -> Option<(u16, u64)> {
     Some((channel, u64::from_le_bytes(t)))
 }
 
+/// The reference to the Message record whose body is `buf[s..e]`, found at `place`; None when
+/// the body is shorter than a message header.
+fn message_ref(buf: &[u8], s: usize, e: usize, place: u64) -> Option<RecordRef> {
+    let (ch, t) = message_header(&buf[s..e])?;
+    Some(RecordRef {
+        conn: u32::from(ch),
+        log_time_ns: t,
+        start: s + MESSAGE_HEADER_LEN,
+        len: e - s - MESSAGE_HEADER_LEN,
+        place,
+    })
+}
+
 impl McapReader {
     /// Opens and indexes an MCAP file; `ros2_storage` when it is a ROS2 bag's storage file.
     pub fn open(path: &Path, salvage: bool, ros2_storage: bool) -> Result<(McapReader, Vec<Loss>)> {
@@ -507,8 +520,8 @@ impl Container for McapReader {
                         what: w,
                     })?;
                     if opcode == op::MESSAGE {
-                        let (ch, t) =
-                            message_header(&bytes[s..e]).ok_or_else(|| IngestError::Corrupt {
+                        let r = message_ref(&bytes, s, e, p as u64).ok_or_else(|| {
+                            IngestError::Corrupt {
                                 path: self.path.clone(),
                                 place: Place::InChunk {
                                     chunk: offset as u64,
@@ -516,14 +529,9 @@ impl Container for McapReader {
                                 },
                                 topic: None,
                                 what: "a message record of at least 22 bytes".into(),
-                            })?;
-                        records.push(RecordRef {
-                            conn: u32::from(ch),
-                            log_time_ns: t,
-                            start: s + MESSAGE_HEADER_LEN,
-                            len: e - s - MESSAGE_HEADER_LEN,
-                            place: p as u64,
-                        });
+                            }
+                        })?;
+                        records.push(r);
                     }
                     p = e;
                 }
@@ -534,16 +542,10 @@ impl Container for McapReader {
                 let mut records = Vec::with_capacity(offsets.len());
                 for &at in offsets {
                     let (_, s, e) = frame(buf, at).map_err(|w| self.corrupt(at as u64, w))?;
-                    let (ch, t) = message_header(&buf[s..e]).ok_or_else(|| {
+                    let r = message_ref(buf, s, e, at as u64).ok_or_else(|| {
                         self.corrupt(at as u64, "a message record of at least 22 bytes")
                     })?;
-                    records.push(RecordRef {
-                        conn: u32::from(ch),
-                        log_time_ns: t,
-                        start: s + MESSAGE_HEADER_LEN,
-                        len: e - s - MESSAGE_HEADER_LEN,
-                        place: at as u64,
-                    });
+                    records.push(r);
                 }
                 Ok(UnitData {
                     bytes: SharedBytes::Mapped {
