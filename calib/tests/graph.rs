@@ -1,18 +1,10 @@
 //! The extrinsic graph: composition, inversion, shortest paths, replacement, errors.
 
+mod common;
+
+use common::pose;
 use irispath_calib::{CalibError, ExtrinsicGraph};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-
-fn pose(t: [f64; 3], rpy_deg: [f64; 3]) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(t[0], t[1], t[2]),
-        UnitQuaternion::from_euler_angles(
-            rpy_deg[0].to_radians(),
-            rpy_deg[1].to_radians(),
-            rpy_deg[2].to_radians(),
-        ),
-    )
-}
 
 fn assert_close(a: &Isometry3<f64>, b: &Isometry3<f64>, tolerance: f64) {
     let d = a.inverse() * b;

@@ -1,20 +1,12 @@
 //! A calibration from /tf_static and camera_info.
 
+mod common;
+
+use common::pose;
 use irispath_calib::calibration::poses_close;
 use irispath_calib::formats::ros::{to_ros, CameraInfoFields, TransformFields};
 use irispath_calib::{from_ros, read_yaml, CalibError, Distortion};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-
-fn pose(t: [f64; 3], rpy_deg: [f64; 3]) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(t[0], t[1], t[2]),
-        UnitQuaternion::from_euler_angles(
-            rpy_deg[0].to_radians(),
-            rpy_deg[1].to_radians(),
-            rpy_deg[2].to_radians(),
-        ),
-    )
-}
+use nalgebra::{Point3, Vector3};
 
 fn tf_tree() -> Vec<TransformFields> {
     let optical = [-90.0, 0.0, -90.0];

@@ -2,11 +2,14 @@
 //! asserts the exact error it must give (file, place, what was expected), that nothing
 //! panics, and that no single allocation exceeds the file's size.
 
+mod common;
+
+use common::schema;
 use irispath_ingest::bag1::{Bag1Compression, Bag1Writer};
 use irispath_ingest::codec::{encode, Encoding, PrimSlice, Value};
 use irispath_ingest::inspect::inspect;
 use irispath_ingest::mcapfile::{McapCompression, McapWriter};
-use irispath_ingest::msgdef::{Dialect, Registry, Schema, TypeName};
+use irispath_ingest::msgdef::{Dialect, TypeName};
 use irispath_ingest::{OpenOptions, Recording};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::borrow::Cow;
@@ -37,16 +40,6 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|p| p.into_inner())
-}
-
-fn schema(name: &str, d: Dialect) -> Schema {
-    Schema::compile(
-        &TypeName::parse(name).expect("name"),
-        &[],
-        &Registry::bundled(),
-        d,
-    )
-    .expect("compiles")
 }
 
 fn string_msg(i: usize) -> Value<'static> {

@@ -1,21 +1,14 @@
 //! Typed views over both ROS generations: values as written, and large arrays borrowed from
 //! the payload (zero-copy).
 
+mod common;
+
+use common::schema;
 use irispath_ingest::codec::{encode, Encoding, PrimSlice, Value};
-use irispath_ingest::msgdef::{Dialect, Registry, Schema, TypeName};
+use irispath_ingest::msgdef::Dialect;
 use irispath_ingest::views::{
     view, CameraInfoView, ImageView, LivoxCustomView, OdometryView, PointCloud2View, TfMessageView,
 };
-
-fn schema(name: &str, d: Dialect) -> Schema {
-    Schema::compile(
-        &TypeName::parse(name).expect("name"),
-        &[],
-        &Registry::bundled(),
-        d,
-    )
-    .expect("compiles")
-}
 
 fn enc(d: Dialect) -> Encoding {
     if d == Dialect::Ros1 {
