@@ -16,16 +16,14 @@ const TRANSLATION_COLUMN: usize = 3;
 
 /// Checks the pose file `rel`; returns its frame count, None when unreadable.
 pub(crate) fn check_poses(tree: &Tree, rel: &str, findings: &mut Findings) -> Option<usize> {
-    let Some(text) = read_checked(
+    let text = read_checked(
         tree,
         rel,
         MAX_POSES_BYTES,
         CHECK,
         "a pose file, 12 floats per frame",
         findings,
-    ) else {
-        return None;
-    };
+    )?;
     let lines = split_lines(&text);
     report_line_issues(findings, CHECK, rel, &lines.issues, false);
     for (i, l) in lines.lines.iter().enumerate() {

@@ -9,16 +9,14 @@ const MAX_TIMES_BYTES: u64 = 256 * 1024 * 1024;
 
 /// Checks times.txt at `rel`; returns its frame count, None when unreadable.
 pub(crate) fn check_times(tree: &Tree, rel: &str, findings: &mut Findings) -> Option<usize> {
-    let Some(text) = read_checked(
+    let text = read_checked(
         tree,
         rel,
         MAX_TIMES_BYTES,
         CHECK,
         "a times.txt, one time in seconds per frame",
         findings,
-    ) else {
-        return None;
-    };
+    )?;
     let lines = split_lines(&text);
     report_line_issues(findings, CHECK, rel, &lines.issues, false);
     let mut previous: Option<f64> = None;

@@ -36,16 +36,14 @@ pub(crate) fn check_timestamps(
     rel: &str,
     findings: &mut Findings,
 ) -> Option<Timestamps> {
-    let Some(text) = read_checked(
+    let text = read_checked(
         tree,
         rel,
         MAX_TIMESTAMPS_BYTES,
         CHECK,
         "a timestamps file, one line per frame",
         findings,
-    ) else {
-        return None;
-    };
+    )?;
     let lines = split_lines(&text);
     report_line_issues(findings, CHECK, rel, &lines.issues, true);
     let mut stamps = Timestamps::default();
