@@ -110,7 +110,7 @@ pub fn anchor_all(
     sources: Vec<Trajectory>,
     anchor: i64,
 ) -> Result<Vec<Trajectory>, RunError> {
-    let ext = (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64;
+    let (ext, _) = run.manifest.odometry.bounds_ns();
     sources
         .into_iter()
         .map(|t| {
@@ -120,6 +120,43 @@ pub fn anchor_all(
         .collect()
 }
 
+/// The odometry sources of a run, loaded and anchored at the common run start.
+#[derive(Clone, Debug)]
+pub struct AnchoredSources {
+    /// Every source that could be loaded, anchored.
+    pub loaded: Vec<Trajectory>,
+    /// Sources that could not be loaded, and why.
+    pub unavailable: Vec<(String, String)>,
+    /// The run start they are anchored at.
+    pub anchor_ns: i64,
+}
+
+impl AnchoredSources {
+    /// The primary source the manifest names.
+    pub fn primary(&self, run: &Run) -> Result<&Trajectory, RunError> {
+        let name = &run.manifest.odometry.primary;
+        self.loaded.iter().find(|t| &t.name == name).ok_or_else(|| {
+            RunError::Data(format!("the primary odometry `{name}` could not be loaded"))
+        })
+    }
+}
+
+/// Loads every source the run offers and anchors them at the common run start.
+pub fn anchored_sources(
+    run: &Run,
+    cal: &Calibration,
+    synced: &Synced,
+) -> Result<AnchoredSources, RunError> {
+    let (loaded, unavailable) = load_sources(run, cal);
+    let anchor = anchor_ns(synced, &loaded)
+        .ok_or_else(|| RunError::Data("the sync reference has no samples".into()))?;
+    Ok(AnchoredSources {
+        loaded: anchor_all(run, loaded, anchor)?,
+        unavailable,
+        anchor_ns: anchor,
+    })
+}
+
 /// Loads every source, anchors them at the common run start and compares each with the
 /// primary; returns the anchored trajectories and the anchor too.
 pub fn odometry_report(
@@ -127,13 +164,13 @@ pub fn odometry_report(
     cal: &Calibration,
     synced: &Synced,
 ) -> Result<(OdometryReport, Vec<Trajectory>, i64), RunError> {
-    let ext = (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64;
-    let gap = (run.manifest.odometry.max_gap_ms * 1e6) as i64;
+    let (ext, gap) = run.manifest.odometry.bounds_ns();
     let primary = run.manifest.odometry.primary.clone();
-    let (loaded, unavailable) = load_sources(run, cal);
-    let anchor = anchor_ns(synced, &loaded)
-        .ok_or_else(|| RunError::Data("the sync reference has no samples".into()))?;
-    let loaded = anchor_all(run, loaded, anchor)?;
+    let AnchoredSources {
+        loaded,
+        unavailable,
+        anchor_ns: anchor,
+    } = anchored_sources(run, cal, synced)?;
     let sources = loaded
         .iter()
         .map(|t| SourceSummary {
@@ -181,8 +218,7 @@ pub fn poses_at(
         None => load_source(run, &cal, source)?,
     };
     let t = anchor_all(run, vec![unanchored], anchor)?.remove(0);
-    let ext = (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64;
-    let gap = (run.manifest.odometry.max_gap_ms * 1e6) as i64;
+    let (ext, gap) = run.manifest.odometry.bounds_ns();
     let streams = collect_streams(run, &[role], run.manifest.sync.stamp)?;
     let samples = streams
         .get(&role)

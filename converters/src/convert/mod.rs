@@ -8,7 +8,7 @@ mod nuscenes_out;
 pub(crate) mod pass;
 pub(crate) mod plan;
 
-use crate::assemble::{load_sources, sync_options, synchronise_run};
+use crate::assemble::{anchored_sources, sync_options, synchronise_run};
 use crate::kitti::KittiMapping;
 use crate::output::remove_partials;
 use crate::run::{load_calibration, role_frames, Run, RunError};
@@ -159,26 +159,13 @@ pub fn convert(
     let cal = load_calibration(run).map_err(RunError::from)?;
     let frames = role_frames(run).map_err(RunError::from)?;
     let synced = synchronise_run(run)?;
-    let (sources, _unavailable) = load_sources(run, &cal);
-    let anchor = crate::assemble::anchor_ns(&synced, &sources)
-        .ok_or_else(|| ConvertError::Data("the sync reference has no samples".into()))?;
-    let sources = crate::assemble::anchor_all(run, sources, anchor)?;
-    let primary_name = run.manifest.odometry.primary.clone();
-    let primary = sources
-        .iter()
-        .find(|t| t.name == primary_name)
-        .cloned()
-        .ok_or_else(|| {
-            ConvertError::Data(format!(
-                "the primary odometry `{primary_name}` could not be loaded"
-            ))
-        })?;
+    let anchored = anchored_sources(run, &cal, &synced)?;
     let ctx = plan::Context {
         run,
         cal: &cal,
         frames: &frames,
-        primary: &primary,
-        sources: &sources,
+        primary: anchored.primary(run)?,
+        sources: &anchored.loaded,
         opts,
         sync_tolerance_ns: sync_options(run)?.tolerance_ns,
     };

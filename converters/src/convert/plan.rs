@@ -40,11 +40,7 @@ impl Context<'_> {
 
     /// Interpolation bounds of the manifest.
     pub fn bounds(&self) -> (i64, i64) {
-        let o = &self.run.manifest.odometry;
-        (
-            (o.max_extrapolation_ms * 1e6) as i64,
-            (o.max_gap_ms * 1e6) as i64,
-        )
+        self.run.manifest.odometry.bounds_ns()
     }
 }
 

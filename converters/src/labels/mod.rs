@@ -16,7 +16,6 @@ pub use windows::{label_windows, CostWindow};
 use crate::convert::pass;
 use crate::convert::plan::{FileKind, Output, Plan};
 use crate::convert::{ConvertError, Progress, Target};
-use crate::odometry::Trajectory;
 use crate::run::{load_calibration, role_frames, Run, RunError};
 use irispath_ingest::role::SensorRole;
 use psd::{Detrend, Integration, Window};
@@ -102,26 +101,11 @@ pub fn write_labels(
     let cal = load_calibration(run).map_err(RunError::from)?;
     let frames = role_frames(run).map_err(RunError::from)?;
     let synced = crate::assemble::synchronise_run(run)?;
-    let (sources, _) = crate::assemble::load_sources(run, &cal);
-    let anchor = crate::assemble::anchor_ns(&synced, &sources)
-        .ok_or_else(|| ConvertError::Data("the sync reference has no samples".into()))?;
-    let sources = crate::assemble::anchor_all(run, sources, anchor)?;
-    let primary: Trajectory = sources
-        .iter()
-        .find(|t| t.name == run.manifest.odometry.primary)
-        .cloned()
-        .ok_or_else(|| {
-            ConvertError::Data(format!(
-                "the primary odometry `{}` could not be loaded",
-                run.manifest.odometry.primary
-            ))
-        })?;
-    let bounds = (
-        (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64,
-        (run.manifest.odometry.max_gap_ms * 1e6) as i64,
-    );
+    let anchored = crate::assemble::anchored_sources(run, &cal, &synced)?;
+    let primary = anchored.primary(run)?;
+    let bounds = run.manifest.odometry.bounds_ns();
     let vertical = vertical_acceleration(run)?;
-    let (windows, left_out) = label_windows(&vertical, &primary, bounds, opts)?;
+    let (windows, left_out) = label_windows(&vertical, primary, bounds, opts)?;
     let base = table_path.parent().map(PathBuf::from).unwrap_or_default();
     let mut plan = Plan::default();
     let mut rows = Vec::new();
@@ -129,7 +113,7 @@ pub fn write_labels(
         if !run.roles.contains_key(&camera) {
             continue;
         }
-        let fp = footprint::Finder::new(run, &cal, &frames, camera, &primary, bounds, opts)?;
+        let fp = footprint::Finder::new(run, &cal, &frames, camera, primary, bounds, opts)?;
         for w in &windows {
             let (f, sighting) = fp.find(w.stamp_ns);
             if let Some(s) = &sighting {

@@ -162,8 +162,7 @@ pub(crate) fn gnss_in_enu(
         .graph
         .pose(&frames.gnss_antenna, &frames.vehicle)
         .map_err(|e| RunError::Data(format!("GNSS antenna lever arm: {e}")))?;
-    let ext = (run.manifest.odometry.max_extrapolation_ms * 1e6) as i64;
-    let gap = (run.manifest.odometry.max_gap_ms * 1e6) as i64;
+    let (ext, gap) = run.manifest.odometry.bounds_ns();
     let mut samples = Vec::new();
     for f in fixes.iter().filter(|f| f.status >= 0) {
         let Ok(imu_pose) = imu_t.at(f.header.stamp_ns, ext, gap) else {

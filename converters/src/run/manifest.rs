@@ -174,6 +174,16 @@ fn default_gap() -> f64 {
     500.0
 }
 
+impl OdometrySection {
+    /// The interpolation bounds in nanoseconds: (longest extrapolation, longest gap).
+    pub fn bounds_ns(&self) -> (i64, i64) {
+        (
+            (self.max_extrapolation_ms * 1e6) as i64,
+            (self.max_gap_ms * 1e6) as i64,
+        )
+    }
+}
+
 impl Default for OdometrySection {
     fn default() -> Self {
         OdometrySection {
