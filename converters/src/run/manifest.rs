@@ -3,7 +3,7 @@
 //! its key and what was expected.
 
 use super::metadata::RunMetadata;
-use super::schema::{check_manifest, check_metadata};
+use super::schema::{check_manifest, check_metadata, toml_document};
 use crate::problem::Problem;
 use irispath_ingest::role::SensorRole;
 use serde::Deserialize;
@@ -243,25 +243,6 @@ pub struct RunManifest {
     pub pairs: serde_json::Value,
 }
 
-/// Converts TOML to JSON for schema validation (datetimes become RFC 3339 strings).
-fn toml_to_json(v: &toml::Value) -> Value {
-    match v {
-        toml::Value::String(s) => Value::String(s.clone()),
-        toml::Value::Integer(i) => Value::from(*i),
-        toml::Value::Float(f) => serde_json::Number::from_f64(*f)
-            .map(Value::Number)
-            .unwrap_or(Value::Null),
-        toml::Value::Boolean(b) => Value::Bool(*b),
-        toml::Value::Datetime(d) => Value::String(d.to_string()),
-        toml::Value::Array(a) => Value::Array(a.iter().map(toml_to_json).collect()),
-        toml::Value::Table(t) => Value::Object(
-            t.iter()
-                .map(|(k, v)| (k.clone(), toml_to_json(v)))
-                .collect(),
-        ),
-    }
-}
-
 fn role_map(
     table: &BTreeMap<String, String>,
     key: &str,
@@ -293,19 +274,7 @@ impl RunManifest {
 
     /// Parses manifest text; `path` locates it (recordings are relative to its folder).
     pub fn parse(text: &str, path: &Path) -> Result<RunManifest, Vec<Problem>> {
-        let value: toml::Value = toml::from_str(text).map_err(|e| {
-            let at = e
-                .span()
-                .map(|s| {
-                    format!(
-                        "line {}",
-                        text[..s.start.min(text.len())].lines().count().max(1)
-                    )
-                })
-                .unwrap_or_else(|| "(document)".into());
-            vec![Problem::new(at, format!("valid TOML ({})", e.message()))]
-        })?;
-        let json = toml_to_json(&value);
+        let json = toml_document(text)?;
         let mut problems = check_manifest(&json);
         let metadata_json = json.get("metadata").cloned().unwrap_or(Value::Null);
         if metadata_json.is_object() {

@@ -1,5 +1,6 @@
 //! The JSON Schemas of schemas/ (run manifest, run metadata), compiled once and used to
-//! report every problem of a document at once.
+//! report every problem of a document at once; [`BundledSchema`] and [`toml_document`] serve
+//! every TOML file checked this way (run.toml, release.toml).
 
 use crate::problem::Problem;
 use serde_json::Value;
@@ -10,42 +11,93 @@ pub const RUN_MANIFEST_SCHEMA: &str = include_str!("../../../schemas/run-manifes
 /// The run metadata schema (schemas/run-metadata.schema.json).
 pub const RUN_METADATA_SCHEMA: &str = include_str!("../../../schemas/run-metadata.schema.json");
 
-fn compiled(
+/// A JSON Schema bundled with the binary, compiled on first use; checking a document reports
+/// every problem at once, each with its key path (`release.version`, `runs[1]`).
+pub struct BundledSchema {
     text: &'static str,
-    cell: &'static OnceLock<Option<jsonschema::Validator>>,
-) -> Option<&'static jsonschema::Validator> {
-    cell.get_or_init(|| {
-        let schema: Value = serde_json::from_str(text).ok()?;
-        jsonschema::validator_for(&schema).ok()
-    })
-    .as_ref()
+    compiled: OnceLock<Option<jsonschema::Validator>>,
 }
 
-/// Validates `doc` against a schema; `prefix` is prepended to every key path.
-fn validate(
-    text: &'static str,
-    cell: &'static OnceLock<Option<jsonschema::Validator>>,
-    doc: &Value,
-    prefix: &str,
-) -> Vec<Problem> {
-    let Some(v) = compiled(text, cell) else {
-        // The bundled schemas are tested to compile (tests::schemas_compile).
-        return vec![Problem::new(
-            prefix,
-            "a valid bundled schema (internal error)",
-        )];
-    };
-    let mut out: Vec<Problem> = v
-        .iter_errors(doc)
-        .map(|e| {
-            let path = e.instance_path().to_string();
-            let key = json_pointer_to_key(prefix, &path);
-            Problem::new(key, format!("expected {}", describe(&e.to_string())))
-        })
-        .collect();
-    out.sort();
-    out.dedup();
-    out
+impl BundledSchema {
+    /// The schema of `text` (compiled when first used).
+    pub const fn new(text: &'static str) -> BundledSchema {
+        BundledSchema {
+            text,
+            compiled: OnceLock::new(),
+        }
+    }
+
+    fn validator(&self) -> Option<&jsonschema::Validator> {
+        self.compiled
+            .get_or_init(|| {
+                let schema: Value = serde_json::from_str(self.text).ok()?;
+                jsonschema::validator_for(&schema).ok()
+            })
+            .as_ref()
+    }
+
+    /// Whether the schema text compiles (the bundled schemas are tested to).
+    pub fn compiles(&self) -> bool {
+        self.validator().is_some()
+    }
+
+    /// Every problem of `doc`, sorted; `prefix` is prepended to every key path.
+    pub fn check(&self, doc: &Value, prefix: &str) -> Vec<Problem> {
+        let Some(v) = self.validator() else {
+            return vec![Problem::new(
+                prefix,
+                "a valid bundled schema (internal error)",
+            )];
+        };
+        let mut out: Vec<Problem> = v
+            .iter_errors(doc)
+            .map(|e| {
+                let path = e.instance_path().to_string();
+                let key = json_pointer_to_key(prefix, &path);
+                Problem::new(key, format!("expected {}", describe(&e.to_string())))
+            })
+            .collect();
+        out.sort();
+        out.dedup();
+        out
+    }
+}
+
+/// Parses TOML text into JSON for schema checking (datetimes become RFC 3339 strings, TOML
+/// dates `YYYY-MM-DD`); a syntax error is one problem naming its line.
+pub fn toml_document(text: &str) -> Result<Value, Vec<Problem>> {
+    let value: toml::Value = toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| {
+                format!(
+                    "line {}",
+                    text[..s.start.min(text.len())].lines().count().max(1)
+                )
+            })
+            .unwrap_or_else(|| "(document)".into());
+        vec![Problem::new(at, format!("valid TOML ({})", e.message()))]
+    })?;
+    Ok(toml_to_json(&value))
+}
+
+/// Converts TOML to JSON (datetimes become RFC 3339 strings).
+pub fn toml_to_json(v: &toml::Value) -> Value {
+    match v {
+        toml::Value::String(s) => Value::String(s.clone()),
+        toml::Value::Integer(i) => Value::from(*i),
+        toml::Value::Float(f) => serde_json::Number::from_f64(*f)
+            .map(Value::Number)
+            .unwrap_or(Value::Null),
+        toml::Value::Boolean(b) => Value::Bool(*b),
+        toml::Value::Datetime(d) => Value::String(d.to_string()),
+        toml::Value::Array(a) => Value::Array(a.iter().map(toml_to_json).collect()),
+        toml::Value::Table(t) => Value::Object(
+            t.iter()
+                .map(|(k, v)| (k.clone(), toml_to_json(v)))
+                .collect(),
+        ),
+    }
 }
 
 fn describe(message: &str) -> String {
@@ -72,17 +124,17 @@ fn json_pointer_to_key(prefix: &str, pointer: &str) -> String {
     }
 }
 
-static MANIFEST: OnceLock<Option<jsonschema::Validator>> = OnceLock::new();
-static METADATA: OnceLock<Option<jsonschema::Validator>> = OnceLock::new();
+static MANIFEST: BundledSchema = BundledSchema::new(RUN_MANIFEST_SCHEMA);
+static METADATA: BundledSchema = BundledSchema::new(RUN_METADATA_SCHEMA);
 
 /// Problems of a manifest document.
 pub fn check_manifest(doc: &Value) -> Vec<Problem> {
-    validate(RUN_MANIFEST_SCHEMA, &MANIFEST, doc, "")
+    MANIFEST.check(doc, "")
 }
 
 /// Problems of a metadata document (keys prefixed `metadata.`).
 pub fn check_metadata(doc: &Value) -> Vec<Problem> {
-    validate(RUN_METADATA_SCHEMA, &METADATA, doc, "metadata")
+    METADATA.check(doc, "metadata")
 }
 
 #[cfg(test)]
@@ -91,8 +143,8 @@ mod tests {
 
     #[test]
     fn schemas_compile() {
-        assert!(compiled(RUN_MANIFEST_SCHEMA, &MANIFEST).is_some());
-        assert!(compiled(RUN_METADATA_SCHEMA, &METADATA).is_some());
+        assert!(MANIFEST.compiles());
+        assert!(METADATA.compiles());
     }
 
     #[test]

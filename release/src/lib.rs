@@ -1,0 +1,300 @@
+//! Dataset releases: the runs a `release.toml` names, each built with the existing stages
+//! (KITTI raw drives and KITTI odometry sequences numbered in release order, nuScenes, pairs,
+//! labels), merged into one BagIt 1.0 bag `DIST/<name>-<version>/` (or one per part of a split
+//! release) with a Croissant 1.1 card and a `release.json`, archived as deterministic pax tars
+//! (optionally zstd) listed in `DIST/SHA256SUMS`.
+//!
+//! Everything is written under a staging folder in DIST and renamed into place when complete,
+//! `SHA256SUMS` last: a killed build never leaves a DIST that looks complete, and a rerun
+//! starts from a clean staging folder. The same inputs and options give the same bytes with
+//! any number of threads.
+
+pub mod archive;
+pub mod bagit;
+pub mod croissant;
+/// Why a build stopped.
+pub mod error;
+pub mod hash;
+pub mod manifest;
+pub mod names;
+pub mod payload;
+pub mod progress;
+mod release_json;
+pub mod resolve;
+pub mod stage;
+pub mod tar;
+
+pub use error::ReleaseError;
+pub use manifest::{Compression, Layout, ReleaseManifest, Split};
+pub use progress::{BuildProgress, Quiet};
+
+use irispath_converters::{Problem, Run, RunError};
+use irispath_ingest::OpenOptions;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Options of a release build.
+#[derive(Clone, Debug)]
+pub struct BuildOptions {
+    /// The release manifest (release.toml).
+    pub manifest: PathBuf,
+    /// The output folder (DIST): bags, archives and SHA256SUMS go there.
+    pub out: PathBuf,
+}
+
+/// One bag and archive written.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PartSummary {
+    pub name: String,
+    pub bag: PathBuf,
+    pub archive: PathBuf,
+    pub archive_sha256: String,
+    pub archive_bytes: u64,
+    /// Payload files and bytes.
+    pub files: usize,
+    pub bytes: u64,
+}
+
+/// What a build wrote.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BuildSummary {
+    pub parts: Vec<PartSummary>,
+    pub sha256sums: PathBuf,
+    /// Per run (release order): id and counts.
+    pub runs: Vec<(String, stage::RunCounts)>,
+}
+
+fn refused(path: &Path) -> impl FnOnce(Vec<Problem>) -> ReleaseError + '_ {
+    move |problems| ReleaseError::Refused {
+        path: path.to_path_buf(),
+        problems,
+    }
+}
+
+/// Opens every run; manifest problems of all runs at once (keyed by the `runs` entry).
+fn open_runs(
+    m: &ReleaseManifest,
+    runs: &[resolve::ReleaseRun],
+) -> Result<Vec<Run>, ReleaseError> {
+    let opened: Vec<Result<Run, RunError>> = runs
+        .par_iter()
+        .map(|r| Run::open(&r.manifest, &OpenOptions::default()))
+        .collect();
+    let mut problems = Vec::new();
+    let mut out = Vec::new();
+    for (r, o) in runs.iter().zip(opened) {
+        let name = resolve::relative_name(&m.base(), &r.manifest);
+        match o {
+            Ok(run) => out.push(run),
+            Err(RunError::Manifest { problems: p, .. }) => {
+                problems.extend(
+                    p.into_iter()
+                        .map(|p| Problem::new(format!("{} ({name}) {}", r.key, p.key), p.message)),
+                );
+            }
+            Err(e) => {
+                return Err(ReleaseError::Run {
+                    run: name,
+                    source: e.into(),
+                })
+            }
+        }
+    }
+    let mut ids: Vec<(&str, &str)> = Vec::new();
+    for (r, run) in runs.iter().zip(&out) {
+        if let Some((_, key)) = ids.iter().find(|(id, _)| *id == run.id()) {
+            problems.push(Problem::new(
+                r.key.as_str(),
+                format!("run ids unique in the release, `{}` is also the id of a run of {key}", run.id()),
+            ));
+        }
+        ids.push((run.id(), r.key.as_str()));
+    }
+    let run_paths: Vec<String> = out.iter().map(|r| format!("data/runs/{}", r.id())).collect();
+    problems.extend(names::check_paths(run_paths.iter().map(String::as_str)));
+    if problems.is_empty() {
+        Ok(out)
+    } else {
+        problems.sort();
+        Err(refused(&m.path)(problems))
+    }
+}
+
+/// Builds the release `opts.manifest` into `opts.out`.
+pub fn build(opts: &BuildOptions, progress: &dyn BuildProgress) -> Result<BuildSummary, ReleaseError> {
+    let m = ReleaseManifest::load(&opts.manifest).map_err(refused(&opts.manifest))?;
+    let release_runs = resolve::resolve_runs(&m).map_err(refused(&m.path))?;
+    let runs = open_runs(&m, &release_runs)?;
+    let out = &opts.out;
+    std::fs::create_dir_all(out).map_err(ReleaseError::io(out))?;
+    let staging = out.join(format!(".{}.building", m.bag_name()));
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    }
+    std::fs::create_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    progress.step(&format!("building {} runs", runs.len()));
+    let base = m.base();
+    let staged: Vec<stage::StagedRun> = release_runs
+        .par_iter()
+        .zip(runs.par_iter())
+        .map(|(r, run)| {
+            let dir = staging.join(format!("run-{:04}", r.index));
+            stage::stage_run(r, run, &m.layouts, &base, &dir, progress)
+        })
+        .collect::<Result<_, _>>()?;
+    drop(runs);
+    let entries = payload::collect(&staged, &m)?;
+    let mut problems = payload::shared_file_conflicts(&entries, &staged)?;
+    let names: Vec<String> = entries.iter().map(|e| format!("data/{}", e.rel)).collect();
+    problems.extend(names::check_paths(names.iter().map(String::as_str)));
+    if !problems.is_empty() {
+        problems.sort();
+        problems.dedup();
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(refused(&m.path)(problems));
+    }
+    let parts = payload::parts(&m, &staged, &entries);
+    let uses = payload::file_uses(&parts, &entries);
+    let options_sha256 = release_json::options_sha256(&m);
+    progress.step("hashing and archiving");
+    let built: Vec<(payload::Part, PathBuf, PathBuf, PartSummary)> = parts
+        .par_iter()
+        .map(|part| {
+            build_part(&m, part, &staged, &entries, &uses, &staging, &options_sha256, progress)
+                .map(|(bag, archive, s)| (part.clone(), bag, archive, s))
+        })
+        .collect::<Result<_, _>>()?;
+    progress.step("publishing");
+    publish(out, &staging, built, &staged)
+}
+
+/// Builds one part in the staging folder: its bag and its archive.
+#[allow(clippy::too_many_arguments)]
+fn build_part(
+    m: &ReleaseManifest,
+    part: &payload::Part,
+    staged: &[stage::StagedRun],
+    entries: &[payload::Entry],
+    uses: &std::collections::HashMap<PathBuf, usize>,
+    staging: &Path,
+    options_sha256: &str,
+    progress: &dyn BuildProgress,
+) -> Result<(PathBuf, PathBuf, PartSummary), ReleaseError> {
+    let bag_dir = staging.join("bags").join(&part.name);
+    std::fs::create_dir_all(&bag_dir).map_err(ReleaseError::io(&bag_dir))?;
+    let files = payload::materialize(part, entries, uses, &bag_dir)?;
+    progress.planned(2 * files.len() as u64);
+    let hashed = bagit::hash_payload(&files, progress)?;
+    let part_runs: Vec<&stage::StagedRun> = staged
+        .iter()
+        .filter(|s| part.runs.contains(&s.run.index))
+        .collect();
+    let release_json = release_json::release_json(m, part, &part_runs, options_sha256)?;
+    let run_meta: Vec<serde_json::Value> = part_runs
+        .iter()
+        .map(|s| {
+            let mut v = s.metadata.clone();
+            v["run_id"] = serde_json::json!(s.id);
+            v
+        })
+        .collect();
+    let card = croissant::croissant(
+        m,
+        &part.name,
+        &part.layouts,
+        &hashed,
+        &hash::sha256_hex(&release_json),
+        &run_meta,
+    );
+    let mut card_bytes = serde_json::to_vec_pretty(&card).map_err(|e| ReleaseError::Data {
+        path: bag_dir.join("croissant.json"),
+        message: e.to_string(),
+    })?;
+    card_bytes.push(b'\n');
+    let info = bagit::BagInfo {
+        source_organization: m.creators.iter().find_map(|c| c.affiliation.clone()),
+        external_description: m.description.clone(),
+        bagging_date: m.date_published.to_string(),
+        external_identifier: part.name.clone(),
+        software_agent: format!("irispath {}", env!("CARGO_PKG_VERSION")),
+        group: (part.count > 1 || m.split != Split::None)
+            .then(|| (m.bag_name(), part.index, part.count)),
+    };
+    let tags = bagit::write_tag_files(
+        &bag_dir,
+        &hashed,
+        &info,
+        &[("croissant.json", card_bytes), ("release.json", release_json)],
+    )?;
+    let mut names: Vec<String> = tags.iter().map(|(n, _)| n.clone()).collect();
+    names.extend(hashed.iter().map(|h| h.name.clone()));
+    let archive_name = archive::archive_name(&part.name, m.compression);
+    let archives = staging.join("archives");
+    std::fs::create_dir_all(&archives).map_err(ReleaseError::io(&archives))?;
+    let archive_path = archives.join(&archive_name);
+    let mtime = u64::try_from(m.date_published.unix_seconds()).unwrap_or(0);
+    archive::write_archive(
+        &part.name,
+        &bag_dir,
+        &names,
+        &archive_path,
+        m.compression,
+        mtime,
+        progress,
+    )?;
+    let d = hash::digest_file(&archive_path, false)?;
+    let summary = PartSummary {
+        name: part.name.clone(),
+        bag: PathBuf::new(),
+        archive: PathBuf::from(&archive_name),
+        archive_sha256: d.sha256,
+        archive_bytes: d.bytes,
+        files: hashed.len(),
+        bytes: hashed.iter().map(|h| h.digests.bytes).sum(),
+    };
+    Ok((bag_dir, archive_path, summary))
+}
+
+/// Moves the finished bags and archives into DIST (an older build's are replaced), then writes
+/// SHA256SUMS: the last step, so a DIST without it is one whose build did not finish.
+fn publish(
+    out: &Path,
+    staging: &Path,
+    built: Vec<(payload::Part, PathBuf, PathBuf, PartSummary)>,
+    staged: &[stage::StagedRun],
+) -> Result<BuildSummary, ReleaseError> {
+    let sums_path = out.join("SHA256SUMS");
+    if sums_path.exists() {
+        std::fs::remove_file(&sums_path).map_err(ReleaseError::io(&sums_path))?;
+    }
+    let old = staging.join("replaced");
+    std::fs::create_dir_all(&old).map_err(ReleaseError::io(&old))?;
+    let mut parts = Vec::new();
+    let mut sums = Vec::new();
+    for (part, bag_dir, archive_path, mut summary) in built {
+        let dest = out.join(&part.name);
+        if dest.exists() {
+            let aside = old.join(&part.name);
+            std::fs::rename(&dest, &aside).map_err(ReleaseError::io(&dest))?;
+        }
+        std::fs::rename(&bag_dir, &dest).map_err(ReleaseError::io(&bag_dir))?;
+        let archive_dest = out.join(&summary.archive);
+        std::fs::rename(&archive_path, &archive_dest).map_err(ReleaseError::io(&archive_path))?;
+        sums.push((summary.archive.display().to_string(), summary.archive_sha256.clone()));
+        summary.bag = dest;
+        summary.archive = archive_dest;
+        parts.push(summary);
+    }
+    let tmp = staging.join("SHA256SUMS");
+    std::fs::write(&tmp, archive::sha256sums(&sums)).map_err(ReleaseError::io(&tmp))?;
+    std::fs::rename(&tmp, &sums_path).map_err(ReleaseError::io(&sums_path))?;
+    std::fs::remove_dir_all(staging).map_err(ReleaseError::io(staging))?;
+    Ok(BuildSummary {
+        parts,
+        sha256sums: sums_path,
+        runs: staged
+            .iter()
+            .map(|s| (s.id.clone(), s.counts.clone()))
+            .collect(),
+    })
+}
