@@ -25,6 +25,11 @@ pub(crate) enum ReadError {
         /// The most the check reads.
         limit: u64,
     },
+    /// Inside an archive: a file whose bytes were not kept while the archive streamed past.
+    #[error(
+        "not kept in memory while the archive streamed (only tables, text and Parquet files are)"
+    )]
+    NotKept,
     /// Text that is not UTF-8.
     #[error("not UTF-8 text")]
     NotUtf8,

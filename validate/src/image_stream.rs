@@ -4,7 +4,7 @@ use image::{ColorType, ImageFormat};
 use rayon::prelude::*;
 
 use crate::frames::FrameFiles;
-use crate::images::{decode_image, describe_color, ImageError, ImageInfo};
+use crate::images::{describe_color, ImageError, ImageInfo};
 use crate::problem::Findings;
 use crate::tree::{join, Tree};
 
@@ -52,7 +52,7 @@ pub(crate) fn check_png_frames(
         .par_iter()
         .map(|(_, name)| {
             let rel = join(dir, name);
-            let info = decode_image(&tree.abs(&rel), ImageFormat::Png);
+            let info = tree.decode_image(&rel, ImageFormat::Png);
             (rel, info)
         })
         .collect();

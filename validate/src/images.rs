@@ -1,6 +1,6 @@
 //! Decoding one image under a memory limit, to learn its size and pixel format.
 
-use std::io::BufReader;
+use std::io::{BufRead, BufReader, Cursor, Seek};
 use std::path::Path;
 
 use image::{ColorType, ImageDecoder, ImageFormat, ImageReader, Limits};
@@ -36,6 +36,9 @@ pub(crate) enum ImageError {
     /// The decoder refused it.
     #[error("undecodable: {0}")]
     Decode(#[from] image::ImageError),
+    /// What decoding the same bytes said while they streamed past.
+    #[error("{0}")]
+    Recorded(String),
     /// Too large to decode within the limit.
     #[error(
         "{width}x{height}, {bytes} bytes decoded, over the {MAX_DECODED_IMAGE_BYTES}-byte limit"
@@ -51,28 +54,65 @@ pub(crate) enum ImageError {
 }
 
 /// Decodes the whole image at `path`, which must be of `format`.
-pub(crate) fn decode_image(path: &Path, format: ImageFormat) -> Result<ImageInfo, ImageError> {
+pub(crate) fn decode_image_file(path: &Path, format: ImageFormat) -> Result<ImageInfo, ImageError> {
     let meta = std::fs::metadata(path).map_err(ReadError::from)?;
     if meta.is_dir() {
         return Err(ReadError::IsDir.into());
     }
     let file = std::fs::File::open(path).map_err(ReadError::from)?;
-    let mut reader = ImageReader::new(BufReader::new(file))
+    let reader = ImageReader::new(BufReader::new(file))
         .with_guessed_format()
         .map_err(ReadError::from)?;
-    match reader.format() {
-        Some(found) if found == format => {}
-        Some(found) => {
-            return Err(ImageError::WrongFormat {
-                found: format!("{found:?}"),
-            })
-        }
-        None => {
-            return Err(ImageError::WrongFormat {
-                found: "unrecognised".to_string(),
-            })
+    check_format(reader.format(), format)?;
+    decode(reader)
+}
+
+/// What decoding an image held in memory told, whatever format was expected of it.
+#[derive(Clone, Debug)]
+pub(crate) struct ImageFacts {
+    guessed: Option<ImageFormat>,
+    decoded: Result<ImageInfo, String>,
+}
+
+impl ImageFacts {
+    /// Guesses the format of `bytes` and decodes them as that format.
+    pub fn of(bytes: &[u8]) -> Self {
+        let reader = match ImageReader::new(Cursor::new(bytes)).with_guessed_format() {
+            Ok(reader) => reader,
+            Err(e) => {
+                return ImageFacts {
+                    guessed: None,
+                    decoded: Err(ImageError::Read(ReadError::from(e)).to_string()),
+                }
+            }
+        };
+        let guessed = reader.format();
+        ImageFacts {
+            guessed,
+            decoded: decode(reader).map_err(|e| e.to_string()),
         }
     }
+
+    /// What [`decode_image_file`] would have said of the same bytes.
+    pub fn expect(&self, format: ImageFormat) -> Result<ImageInfo, ImageError> {
+        check_format(self.guessed, format)?;
+        self.decoded.clone().map_err(ImageError::Recorded)
+    }
+}
+
+fn check_format(guessed: Option<ImageFormat>, format: ImageFormat) -> Result<(), ImageError> {
+    match guessed {
+        Some(found) if found == format => Ok(()),
+        Some(found) => Err(ImageError::WrongFormat {
+            found: format!("{found:?}"),
+        }),
+        None => Err(ImageError::WrongFormat {
+            found: "unrecognised".to_string(),
+        }),
+    }
+}
+
+fn decode<R: BufRead + Seek>(mut reader: ImageReader<R>) -> Result<ImageInfo, ImageError> {
     let mut limits = Limits::default();
     limits.max_alloc = Some(MAX_DECODED_IMAGE_BYTES);
     reader.limits(limits);

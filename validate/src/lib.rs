@@ -12,6 +12,7 @@
 //! are decoded one at a time under a memory limit.
 #![deny(missing_docs)]
 
+mod contents;
 mod dates;
 mod error;
 mod frames;
@@ -24,6 +25,7 @@ mod kitti_text;
 mod nuscenes;
 mod points;
 mod problem;
+pub mod release;
 mod report;
 mod text;
 mod tree;

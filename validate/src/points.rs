@@ -146,6 +146,111 @@ pub(crate) fn check_point_file(
     }
 }
 
+/// What reading every whole point of a file found, for the rules of one [`PointFormat`].
+#[derive(Clone, Debug)]
+pub(crate) struct PointScan {
+    points: u64,
+    non_finite: Offence,
+    offences: Vec<Offence>,
+}
+
+/// Reads points of one format from bytes that arrive in pieces of any size; a point split
+/// across pieces is put together, bytes after the last whole point are left out.
+#[derive(Clone, Debug)]
+pub(crate) struct PointScanner {
+    format: PointFormat,
+    carry: Vec<u8>,
+    scan: PointScan,
+    values: Vec<f32>,
+}
+
+impl PointScanner {
+    pub fn new(format: &PointFormat) -> Self {
+        PointScanner {
+            format: *format,
+            carry: Vec::with_capacity(format.point_bytes()),
+            scan: PointScan {
+                points: 0,
+                non_finite: Offence::default(),
+                offences: vec![Offence::default(); format.rules.len()],
+            },
+            values: vec![0f32; format.columns.len()],
+        }
+    }
+
+    /// Takes the next bytes of the file.
+    pub fn feed(&mut self, mut bytes: &[u8]) {
+        let point_bytes = self.format.point_bytes();
+        if !self.carry.is_empty() {
+            let need = point_bytes - self.carry.len();
+            let take = need.min(bytes.len());
+            self.carry.extend_from_slice(&bytes[..take]);
+            bytes = &bytes[take..];
+            if self.carry.len() < point_bytes {
+                return;
+            }
+            let point = std::mem::take(&mut self.carry);
+            self.points(&point);
+            self.carry = point;
+            self.carry.clear();
+        }
+        let whole = bytes.len() / point_bytes * point_bytes;
+        self.points(&bytes[..whole]);
+        self.carry.extend_from_slice(&bytes[whole..]);
+    }
+
+    fn points(&mut self, chunk: &[u8]) {
+        let point_bytes = self.format.point_bytes();
+        let scan = &mut self.scan;
+        for raw in chunk.chunks_exact(point_bytes) {
+            let point = scan.points;
+            scan.points += 1;
+            for (value, bytes) in self.values.iter_mut().zip(raw.chunks_exact(FLOAT_BYTES)) {
+                *value = f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
+            }
+            if let Some(column) = self.values.iter().position(|v| !v.is_finite()) {
+                scan.non_finite.note(point, column, self.values[column]);
+                continue;
+            }
+            for (rule, offence) in self.format.rules.iter().zip(scan.offences.iter_mut()) {
+                let v = self.values[rule.column];
+                if v < rule.min || v > rule.max || (rule.whole && v.fract() != 0.0) {
+                    offence.note(point, rule.column, v);
+                }
+            }
+        }
+    }
+
+    /// The description of the format read.
+    pub fn describe(&self) -> &'static str {
+        self.format.describe
+    }
+
+    /// What the whole points read so far found.
+    pub fn finish(self) -> PointScan {
+        self.scan
+    }
+}
+
+/// Reads every whole point from `reader`, in bounded chunks.
+pub(crate) fn scan_reader(
+    mut reader: impl Read,
+    format: &PointFormat,
+) -> Result<PointScan, crate::error::ReadError> {
+    let mut scanner = PointScanner::new(format);
+    let mut buffer = vec![0u8; POINTS_PER_CHUNK * format.point_bytes()];
+    loop {
+        let n = match reader.read(&mut buffer) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e.into()),
+        };
+        scanner.feed(&buffer[..n]);
+    }
+    Ok(scanner.finish())
+}
+
 fn scan(
     tree: &Tree,
     rel: &str,
@@ -153,37 +258,14 @@ fn scan(
     points: u64,
     findings: &mut Findings,
 ) -> Result<(), crate::error::ReadError> {
-    let mut file = tree.open(rel)?;
-    let width = format.columns.len();
-    let point_bytes = format.point_bytes();
-    let mut buffer = vec![0u8; POINTS_PER_CHUNK * point_bytes];
-    let mut non_finite = Offence::default();
-    let mut offences = vec![Offence::default(); format.rules.len()];
-    let mut done: u64 = 0;
-    let mut values = vec![0f32; width];
-    while done < points {
-        let chunk_points = (points - done).min(POINTS_PER_CHUNK as u64) as usize;
-        let chunk = &mut buffer[..chunk_points * point_bytes];
-        file.read_exact(chunk)?;
-        for (k, raw) in chunk.chunks_exact(point_bytes).enumerate() {
-            let point = done + k as u64;
-            for (value, bytes) in values.iter_mut().zip(raw.chunks_exact(FLOAT_BYTES)) {
-                *value = f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
-            }
-            if let Some(column) = values.iter().position(|v| !v.is_finite()) {
-                non_finite.note(point, column, values[column]);
-                continue;
-            }
-            for (rule, offence) in format.rules.iter().zip(offences.iter_mut()) {
-                let v = values[rule.column];
-                if v < rule.min || v > rule.max || (rule.whole && v.fract() != 0.0) {
-                    offence.note(point, rule.column, v);
-                }
-            }
-        }
-        done += chunk_points as u64;
+    let scan = tree.scan_points(rel, format)?;
+    if scan.points < points {
+        return Err(crate::error::ReadError::Io(std::io::Error::new(
+            std::io::ErrorKind::UnexpectedEof,
+            format!("{} of {points} points readable", scan.points),
+        )));
     }
-    if let Some((point, column, value)) = non_finite.first {
+    if let Some((point, column, value)) = scan.non_finite.first {
         findings.add(
             CHECK_FINITE,
             rel,
@@ -191,11 +273,11 @@ fn scan(
             "finite float32 values",
             format!(
                 "{} = {value} ({} of {points} points not finite)",
-                format.columns[column], non_finite.points
+                format.columns[column], scan.non_finite.points
             ),
         );
     }
-    for (rule, offence) in format.rules.iter().zip(&offences) {
+    for (rule, offence) in format.rules.iter().zip(&scan.offences) {
         if let Some((point, column, value)) = offence.first {
             let whole = if rule.whole { "a whole number " } else { "" };
             findings.add(

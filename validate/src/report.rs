@@ -1,7 +1,6 @@
 //! The outcome of one validation.
 
 use std::fmt;
-use std::path::Path;
 
 use serde::Serialize;
 
@@ -28,12 +27,12 @@ impl Report {
         self.problems.is_empty()
     }
 
-    pub(crate) fn from_findings(layout: &str, root: &Path, findings: Findings) -> Self {
+    pub(crate) fn from_findings(layout: &str, root: String, findings: Findings) -> Self {
         let files_checked = findings.files_checked;
         let records_checked = findings.records_checked;
         Report {
             layout: layout.to_string(),
-            root: root.display().to_string(),
+            root,
             files_checked,
             records_checked,
             problems: findings.into_problems(),

@@ -31,7 +31,12 @@ pub(crate) struct PoseFile {
 
 /// Validates a KITTI odometry layout. `root` holds `sequences/` and `poses/`.
 pub fn validate_kitti_odometry(root: &Path) -> Report {
-    let tree = Tree::new(root);
+    kitti_odometry_in(&Tree::new(root))
+}
+
+/// [`validate_kitti_odometry`] of a folder on disk or inside an archive.
+pub(crate) fn kitti_odometry_in(tree: &Tree) -> Report {
+    let tree = tree.clone();
     let mut findings = Findings::default();
     let sequences = list_sequences(&tree, &mut findings);
     let poses = list_poses(&tree, &mut findings);
@@ -54,7 +59,7 @@ pub fn validate_kitti_odometry(root: &Path) -> Report {
             }
         }
     }
-    Report::from_findings(LAYOUT_KITTI_ODOMETRY, root, findings)
+    Report::from_findings(LAYOUT_KITTI_ODOMETRY, tree.shown_root(), findings)
 }
 
 fn is_sequence(name: &str) -> bool {

@@ -24,10 +24,14 @@ const DRIVE_DIGITS: usize = 4;
 /// Validates a KITTI raw layout. `root` is the folder holding `<date>/` (what pykitti.raw takes
 /// as base_path).
 pub fn validate_kitti_raw(root: &Path) -> Report {
-    let tree = Tree::new(root);
+    kitti_raw_in(&Tree::new(root))
+}
+
+/// [`validate_kitti_raw`] of a folder on disk or inside an archive.
+pub(crate) fn kitti_raw_in(tree: &Tree) -> Report {
     let mut findings = Findings::default();
-    check_root(&tree, &mut findings);
-    Report::from_findings(LAYOUT_KITTI_RAW, root, findings)
+    check_root(tree, &mut findings);
+    Report::from_findings(LAYOUT_KITTI_RAW, tree.shown_root(), findings)
 }
 
 fn check_root(tree: &Tree, findings: &mut Findings) {

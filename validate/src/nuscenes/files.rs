@@ -1,6 +1,6 @@
 //! The files the tables name: sample_data files (names, folders, contents) and map masks.
 
-use crate::images::{decode_image, describe_color};
+use crate::images::describe_color;
 use crate::points::{check_point_file, NUSCENES_LIDAR};
 use crate::problem::Findings;
 use crate::tree::{Kind, Tree};
@@ -43,7 +43,7 @@ pub(crate) fn check_files(tree: &Tree, t: &Tables, f: &mut Findings) {
             continue;
         }
         f.files_checked += 1;
-        match decode_image(&tree.abs(filename), ImageFormat::Png) {
+        match tree.decode_image(filename, ImageFormat::Png) {
             Ok(info) if info.color == ColorType::L8 => {}
             Ok(info) => f.add(
                 CHECK_FILE,
@@ -189,7 +189,7 @@ fn check_sample_data(tree: &Tree, t: &Tables, sd: &SampleData, f: &mut Findings)
         (Some(Modality::Lidar), _) => check_point_file(tree, filename, &NUSCENES_LIDAR, f),
         (Some(Modality::Camera), Some(format)) => {
             f.files_checked += 1;
-            match decode_image(&tree.abs(filename), format) {
+            match tree.decode_image(filename, format) {
                 Ok(info) => {
                     let said = (sd.width, sd.height);
                     if let (Some(w), Some(h)) = said {

@@ -2,13 +2,12 @@
 //! not by the table.
 
 use std::fmt;
-use std::io::BufReader;
-use std::path::Path;
 
 use serde::de::{Deserializer as _, SeqAccess, Visitor};
 use serde_json::Value;
 
 use crate::error::ReadError;
+use crate::tree::Tree;
 
 /// Why a table could not be read through.
 #[derive(Debug, thiserror::Error)]
@@ -21,18 +20,15 @@ pub(crate) enum TableError {
     Json(#[from] serde_json::Error),
 }
 
-/// Calls `visit(index, record)` for each element of the JSON list in the file at `path`;
+/// Calls `visit(index, record)` for each element of the JSON list in the file `rel` of `tree`;
 /// returns the element count.
 pub(crate) fn for_each_record(
-    path: &Path,
+    tree: &Tree,
+    rel: &str,
     mut visit: impl FnMut(usize, Value),
 ) -> Result<usize, TableError> {
-    let meta = std::fs::metadata(path).map_err(ReadError::from)?;
-    if meta.is_dir() {
-        return Err(ReadError::IsDir.into());
-    }
-    let file = std::fs::File::open(path).map_err(ReadError::from)?;
-    let mut deserializer = serde_json::Deserializer::from_reader(BufReader::new(file));
+    let reader = tree.reader(rel)?;
+    let mut deserializer = serde_json::Deserializer::from_reader(reader);
     let count = (&mut deserializer).deserialize_seq(ListVisitor { visit: &mut visit })?;
     deserializer.end()?;
     Ok(count)

@@ -20,7 +20,7 @@ pub(crate) fn check_log_metadata(tree: &Tree, version: &str, t: &Tables, f: &mut
         return;
     }
     let mut seen = BTreeSet::new();
-    let result = for_each_record(&tree.abs(&path), |index, value| {
+    let result = for_each_record(tree, &path, |index, value| {
         f.records_checked += 1;
         let record = rec(format!("{TABLE}[{index}].token"));
         let token = value

@@ -31,7 +31,12 @@ const SPLIT_SUFFIXES: [&str; 3] = ["-trainval", "-mini", "-test"];
 /// Validates a nuScenes dataroot. `version` None = every `v1.0-*` folder found (there must be
 /// at least one).
 pub fn validate_nuscenes(root: &Path, version: Option<&str>) -> Report {
-    let tree = Tree::new(root);
+    nuscenes_in(&Tree::new(root), version)
+}
+
+/// [`validate_nuscenes`] of a folder on disk or inside an archive.
+pub(crate) fn nuscenes_in(tree: &Tree, version: Option<&str>) -> Report {
+    let tree = tree.clone();
     let mut findings = Findings::default();
     let versions = match version {
         Some(v) => vec![v.to_string()],
@@ -40,7 +45,7 @@ pub fn validate_nuscenes(root: &Path, version: Option<&str>) -> Report {
     for version in &versions {
         check_version(&tree, version, &mut findings);
     }
-    Report::from_findings(LAYOUT_NUSCENES, root, findings)
+    Report::from_findings(LAYOUT_NUSCENES, tree.shown_root(), findings)
 }
 
 fn find_versions(tree: &Tree, findings: &mut Findings) -> Vec<String> {

@@ -102,7 +102,7 @@ fn load<T: Keyed>(
 ) -> Table<T> {
     let path = format!("{version}/{name}.json");
     let mut records = Vec::new();
-    let result = for_each_record(&tree.abs(&path), |index, value| {
+    let result = for_each_record(tree, &path, |index, value| {
         findings.records_checked += 1;
         match value.as_object() {
             Some(obj) => records.push(parse(

@@ -1,0 +1,389 @@
+//! A `.tar` or `.tar.zst` read as one stream, never unpacked: entries checked as they pass,
+//! payload hashed by workers, the small files the layout validators read kept in memory, and
+//! the decompressed bytes capped (a fixed cap until bag-info.txt is read, then its
+//! Payload-Oxum plus room for the tag files and headers).
+
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Read};
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use super::bagit::{parse_oxum, Bag, BagFile, BAG_INFO, DATA};
+use super::hashing::{StreamHasher, CHUNK_BYTES};
+use super::names::{unsafe_name, NameChecks};
+use super::report::{check, Problems};
+use super::tar_stream::{quote_name, EntryType, TarError, TarStream};
+use super::{ReleaseError, ReleaseOptions, MAX_TAG_FILE_BYTES};
+use crate::contents::{Contents, FactsBuilder};
+
+const ZSTD_MAGIC: [u8; 4] = [0x28, 0xB5, 0x2F, 0xFD];
+/// Room for the tag files, headers and padding beyond Payload-Oxum's octets.
+const TAG_ALLOWANCE_BYTES: u64 = 64 << 20;
+/// Room per payload file for its header, pax records and padding.
+const PER_FILE_ALLOWANCE_BYTES: u64 = 4096;
+
+/// What reading an archive gave.
+pub struct ArchiveRead {
+    /// The bag as the BagIt checks see it.
+    pub bag: Bag,
+    /// The files as the layout validators see them (paths relative to the bag).
+    pub contents: Arc<Contents>,
+    /// The top folder (the bag's name).
+    pub top: Option<String>,
+    /// "tar" or "tar.zst".
+    pub kind: &'static str,
+}
+
+#[derive(Debug)]
+struct OverBudget {
+    limit: u64,
+    after_info: bool,
+}
+
+impl std::fmt::Display for OverBudget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.after_info {
+            write!(
+                f,
+                "decompressed bytes beyond {} (Payload-Oxum plus room for tag files and headers): refused as a bomb",
+                self.limit
+            )
+        } else {
+            write!(
+                f,
+                "decompressed bytes beyond the {}-byte cap before bag-info.txt: refused as a bomb",
+                self.limit
+            )
+        }
+    }
+}
+
+impl std::error::Error for OverBudget {}
+
+/// Counts what the tar reader gets and refuses to go past the limit.
+struct Budget<R> {
+    inner: R,
+    read: u64,
+    limit: Arc<AtomicU64>,
+    after_info: Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl<R: Read> Read for Budget<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let limit = self.limit.load(Ordering::Relaxed);
+        if self.read >= limit {
+            // One byte more tells a stream that ends exactly at the limit from one that goes on.
+            let mut probe = [0u8; 1];
+            if self.inner.read(&mut probe)? == 0 {
+                return Ok(0);
+            }
+            return Err(io::Error::other(OverBudget {
+                limit,
+                after_info: self.after_info.load(Ordering::Relaxed),
+            }));
+        }
+        let room = (limit - self.read).min(buf.len() as u64) as usize;
+        let n = self.inner.read(&mut buf[..room])?;
+        self.read += n as u64;
+        Ok(n)
+    }
+}
+
+/// The window a zstd frame header declares (RFC 8878 3.1.1.1), when `head` starts one.
+fn zstd_window(head: &[u8]) -> Option<u64> {
+    if head.get(..4)? != ZSTD_MAGIC {
+        return None;
+    }
+    let descriptor = *head.get(4)?;
+    let single_segment = descriptor & 0x20 != 0;
+    if !single_segment {
+        let wd = *head.get(5)?;
+        let log = 10 + u32::from(wd >> 3);
+        let base = 1u64 << log;
+        return Some(base + (base / 8) * u64::from(wd & 7));
+    }
+    let dict_bytes = [0usize, 1, 2, 4][usize::from(descriptor & 3)];
+    let size_flag = descriptor >> 6;
+    let start = 5 + dict_bytes;
+    let size = match size_flag {
+        0 => u64::from(*head.get(start)?),
+        1 => {
+            u64::from(u16::from_le_bytes(
+                head.get(start..start + 2)?.try_into().ok()?,
+            )) + 256
+        }
+        2 => u64::from(u32::from_le_bytes(
+            head.get(start..start + 4)?.try_into().ok()?,
+        )),
+        _ => u64::from_le_bytes(head.get(start..start + 8)?.try_into().ok()?),
+    };
+    Some(size)
+}
+
+/// Reads the archive at `path`.
+pub fn read_archive(
+    path: &Path,
+    options: &ReleaseOptions,
+    p: &mut Problems,
+) -> Result<ArchiveRead, ReleaseError> {
+    let file = File::open(path).map_err(|source| ReleaseError::Open {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let mut buffered = BufReader::with_capacity(CHUNK_BYTES, file);
+    let head = buffered
+        .fill_buf()
+        .map_err(|source| ReleaseError::Open {
+            path: path.display().to_string(),
+            source,
+        })?
+        .to_vec();
+    let limit = Arc::new(AtomicU64::new(options.max_bytes_before_bag_info));
+    let after_info = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let cap = 1u64 << options.zstd_window_log_max;
+    let (reader, kind): (Box<dyn Read>, &'static str) = if head.starts_with(&ZSTD_MAGIC) {
+        if let Some(window) = zstd_window(&head) {
+            if window > cap {
+                p.add(
+                    check::ARCHIVE,
+                    ".",
+                    format!("zstd frame window of {window} bytes exceeds the cap of {cap} bytes (window_log_max {}): refused", options.zstd_window_log_max),
+                );
+                return Ok(empty(kind_zst()));
+            }
+        }
+        let mut decoder = zstd::stream::read::Decoder::with_buffer(buffered).map_err(|source| {
+            ReleaseError::Open {
+                path: path.display().to_string(),
+                source,
+            }
+        })?;
+        decoder
+            .window_log_max(options.zstd_window_log_max)
+            .map_err(|source| ReleaseError::Open {
+                path: path.display().to_string(),
+                source,
+            })?;
+        (Box::new(decoder), kind_zst())
+    } else {
+        (Box::new(buffered), "tar")
+    };
+    let budget = Budget {
+        inner: reader,
+        read: 0,
+        limit: limit.clone(),
+        after_info: after_info.clone(),
+    };
+    let mut stream = TarStream::new(budget);
+    let threads = if options.fast {
+        1
+    } else {
+        rayon::current_num_threads().max(2)
+    };
+    let mut hasher = (!options.fast).then(|| StreamHasher::new(threads));
+    let mut contents = Contents::default();
+    let mut names = NameChecks::default();
+    let mut top: Option<String> = None;
+    let mut sizes: Vec<(String, u64, Option<usize>)> = Vec::new();
+    let mut scratch = vec![0u8; CHUNK_BYTES];
+    loop {
+        let entry = match stream.next_entry() {
+            Ok(Some(entry)) => entry,
+            Ok(None) => break,
+            Err(e) => {
+                report_tar_error(&e, "", p);
+                break;
+            }
+        };
+        let raw = entry.name.clone();
+        let name = raw
+            .trim_start_matches("./")
+            .trim_end_matches('/')
+            .to_string();
+        if let Some(why) = unsafe_name(&raw) {
+            p.add(check::ENTRIES, &raw, format!("refused: {why}"));
+            continue;
+        }
+        match entry.kind {
+            EntryType::File | EntryType::Dir => {}
+            EntryType::SymLink | EntryType::HardLink => {
+                p.add(
+                    check::ENTRIES,
+                    &raw,
+                    format!(
+                        "refused: {} to {}; a release holds none",
+                        entry.kind.describe(),
+                        quote_name(entry.link.as_deref().unwrap_or(""))
+                    ),
+                );
+                continue;
+            }
+            other => {
+                p.add(
+                    check::ENTRIES,
+                    &raw,
+                    format!(
+                        "refused: {}; a release holds regular files and folders only",
+                        other.describe()
+                    ),
+                );
+                continue;
+            }
+        }
+        let (first, rest) = name.split_once('/').unwrap_or((&name, ""));
+        match &top {
+            None => top = Some(first.to_string()),
+            Some(t) if t != first => {
+                p.add(
+                    check::ENTRIES,
+                    &raw,
+                    format!("outside the archive's one top folder {}", quote_name(t)),
+                );
+                continue;
+            }
+            Some(_) => {}
+        }
+        if !names.note(&name, p) {
+            continue;
+        }
+        if entry.kind == EntryType::Dir {
+            contents.add_dir(rest);
+            continue;
+        }
+        if rest.is_empty() {
+            p.add(
+                check::ENTRIES,
+                &raw,
+                "a file at the top level, outside the bag folder",
+            );
+            continue;
+        }
+        let id = hasher.as_mut().map(|h| h.start(entry.size));
+        let wanted = !options.fast || !rest.starts_with(DATA);
+        let mut facts = wanted.then(|| FactsBuilder::new(rest, entry.size));
+        let mut failed = None;
+        loop {
+            let buf = match &hasher {
+                Some(h) => {
+                    let mut b = h.buffer();
+                    b.resize(CHUNK_BYTES, 0);
+                    b
+                }
+                None => std::mem::take(&mut scratch),
+            };
+            let mut buf = buf;
+            let n = match stream.read_data(&mut buf) {
+                Ok(0) => {
+                    if hasher.is_none() {
+                        scratch = buf;
+                    }
+                    break;
+                }
+                Ok(n) => n,
+                Err(e) => {
+                    failed = Some(e);
+                    break;
+                }
+            };
+            buf.truncate(n);
+            if let Some(f) = facts.as_mut() {
+                f.feed(&buf);
+            }
+            match (&hasher, id) {
+                (Some(h), Some(id)) => h.feed(id, buf),
+                _ => {
+                    buf.resize(CHUNK_BYTES, 0);
+                    scratch = buf;
+                }
+            }
+        }
+        if let (Some(h), Some(id)) = (&hasher, id) {
+            h.finish(id);
+        }
+        if let Some(e) = failed {
+            report_tar_error(&e, &raw, p);
+            break;
+        }
+        let facts = facts.map_or_else(
+            || crate::contents::FileFacts {
+                size: entry.size,
+                ..Default::default()
+            },
+            FactsBuilder::finish,
+        );
+        if rest == BAG_INFO {
+            if let Some(oxum) = facts.bytes.as_deref().and_then(find_oxum) {
+                let (octets, files) = oxum;
+                let room = octets
+                    .saturating_add(TAG_ALLOWANCE_BYTES)
+                    .saturating_add(files.saturating_mul(PER_FILE_ALLOWANCE_BYTES));
+                limit.store(stream.offset().saturating_add(room), Ordering::Relaxed);
+                after_info.store(true, Ordering::Relaxed);
+            }
+        }
+        sizes.push((rest.to_string(), entry.size, id));
+        contents.add_file(rest, facts);
+    }
+    let digests = hasher.map(StreamHasher::join).unwrap_or_default();
+    let mut bag = Bag::default();
+    for (rel, size, id) in sizes {
+        if !rel.starts_with(DATA) && size <= MAX_TAG_FILE_BYTES {
+            if let Some(bytes) = contents.file(&rel).and_then(|f| f.bytes.clone()) {
+                bag.tags.insert(rel.clone(), bytes);
+            }
+        }
+        let digests = id.and_then(|id| digests.get(&id).copied());
+        bag.files.insert(rel, BagFile { size, digests });
+    }
+    Ok(ArchiveRead {
+        bag,
+        contents: Arc::new(contents),
+        top,
+        kind,
+    })
+}
+
+fn kind_zst() -> &'static str {
+    "tar.zst"
+}
+
+fn empty(kind: &'static str) -> ArchiveRead {
+    ArchiveRead {
+        bag: Bag::default(),
+        contents: Arc::new(Contents::default()),
+        top: None,
+        kind,
+    }
+}
+
+fn find_oxum(bytes: &[u8]) -> Option<(u64, u64)> {
+    let text = std::str::from_utf8(bytes).ok()?;
+    text.lines()
+        .find_map(|l| l.strip_prefix("Payload-Oxum:"))
+        .and_then(|v| parse_oxum(v.trim()))
+}
+
+fn report_tar_error(e: &TarError, entry: &str, p: &mut Problems) {
+    if let TarError::Io { source, .. } = e {
+        if let Some(over) = source
+            .get_ref()
+            .and_then(|s| s.downcast_ref::<OverBudget>())
+        {
+            return p.add(check::ARCHIVE, entry, over.to_string());
+        }
+        return p.add(
+            check::ARCHIVE,
+            entry,
+            format!("the stream cannot be read on: {e}"),
+        );
+    }
+    let what = match e {
+        TarError::Truncated { .. } => "truncated",
+        TarError::Checksum { .. } => "header checksum",
+        TarError::Header { .. } => "header inconsistent",
+        TarError::TrailingGarbage { .. } => "trailing garbage",
+        TarError::Io { .. } => "unreadable",
+    };
+    p.add(check::ARCHIVE, entry, format!("{what}: {e}"));
+}

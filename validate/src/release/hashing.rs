@@ -1,0 +1,283 @@
+//! sha256 and sha512 of every payload byte, both from one read of the bytes: across files in
+//! parallel (rayon) for a folder, and for a stream by hashing workers that the reading thread
+//! feeds with shared chunks (each file's two digests go to the least loaded workers).
+
+use std::collections::HashMap;
+use std::io::{self, Read};
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+use sha2::{Digest, Sha256, Sha512};
+
+/// Bytes read and handed to the hashers at a time.
+pub const CHUNK_BYTES: usize = 1 << 20;
+/// Chunks queued per worker before the reader waits.
+const QUEUE_CHUNKS: usize = 8;
+/// sha512 costs about this many times sha256 per byte where the CPU has SHA-NI.
+const SHA512_WEIGHT: u64 = 2;
+
+/// The two digests of one file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Digests {
+    /// SHA-256.
+    pub sha256: [u8; 32],
+    /// SHA-512.
+    pub sha512: [u8; 64],
+}
+
+impl Digests {
+    /// The digests of `bytes`.
+    pub fn of(bytes: &[u8]) -> Self {
+        Digests {
+            sha256: Sha256::digest(bytes).into(),
+            sha512: Sha512::digest(bytes).into(),
+        }
+    }
+
+    /// The lowercase hex digest for `algorithm` ("sha256" or "sha512").
+    pub fn hex(&self, algorithm: Algorithm) -> String {
+        match algorithm {
+            Algorithm::Sha256 => hex(&self.sha256),
+            Algorithm::Sha512 => hex(&self.sha512),
+        }
+    }
+}
+
+/// The manifest algorithms every BagIt tool supports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Algorithm {
+    /// SHA-256.
+    Sha256,
+    /// SHA-512.
+    Sha512,
+}
+
+impl Algorithm {
+    /// Both, in manifest order.
+    pub const ALL: [Algorithm; 2] = [Algorithm::Sha256, Algorithm::Sha512];
+
+    /// The name in `manifest-<name>.txt`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Algorithm::Sha256 => "sha256",
+            Algorithm::Sha512 => "sha512",
+        }
+    }
+
+    /// Hex digits of a digest.
+    pub fn hex_len(&self) -> usize {
+        match self {
+            Algorithm::Sha256 => 64,
+            Algorithm::Sha512 => 128,
+        }
+    }
+
+    /// From a manifest name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Algorithm::ALL.into_iter().find(|a| a.name() == name)
+    }
+}
+
+/// Lowercase hex.
+pub fn hex(bytes: &[u8]) -> String {
+    const DIGITS: &[u8; 16] = b"0123456789abcdef";
+    let mut out = String::with_capacity(bytes.len() * 2);
+    for &b in bytes {
+        out.push(DIGITS[usize::from(b >> 4)] as char);
+        out.push(DIGITS[usize::from(b & 15)] as char);
+    }
+    out
+}
+
+/// Reads `reader` to its end once, feeding both hashers; returns the byte count and digests.
+pub fn hash_reader(mut reader: impl Read) -> io::Result<(u64, Digests)> {
+    let mut sha256 = Sha256::new();
+    let mut sha512 = Sha512::new();
+    let mut buffer = vec![0u8; CHUNK_BYTES];
+    let mut total = 0u64;
+    loop {
+        let n = match reader.read(&mut buffer) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        sha256.update(&buffer[..n]);
+        sha512.update(&buffer[..n]);
+        total += n as u64;
+    }
+    Ok((
+        total,
+        Digests {
+            sha256: sha256.finalize().into(),
+            sha512: sha512.finalize().into(),
+        },
+    ))
+}
+
+enum Hasher {
+    Sha256(Sha256),
+    Sha512(Sha512),
+}
+
+enum Job {
+    Start(usize, Algorithm),
+    Data(usize, Algorithm, Arc<Vec<u8>>),
+    Done(usize, Algorithm),
+}
+
+struct Worker {
+    jobs: SyncSender<Job>,
+    load: u64,
+    handle: JoinHandle<Vec<(usize, Algorithm, Vec<u8>)>>,
+}
+
+/// Hashing workers fed from one reading thread.
+pub struct StreamHasher {
+    workers: Vec<Worker>,
+    /// (worker of sha256, worker of sha512) of each started entry.
+    assigned: Vec<(usize, usize)>,
+    recycled: Receiver<Vec<u8>>,
+    recycle: SyncSender<Vec<u8>>,
+}
+
+impl StreamHasher {
+    /// Starts `threads` workers (at least one).
+    pub fn new(threads: usize) -> Self {
+        let (recycle, recycled) = mpsc::sync_channel(QUEUE_CHUNKS * (threads.max(1) + 1));
+        let workers = (0..threads.max(1))
+            .map(|_| {
+                let (jobs, queue) = mpsc::sync_channel::<Job>(QUEUE_CHUNKS);
+                let back = recycle.clone();
+                let handle = std::thread::spawn(move || work(queue, back));
+                Worker {
+                    jobs,
+                    load: 0,
+                    handle,
+                }
+            })
+            .collect();
+        StreamHasher {
+            workers,
+            assigned: Vec::new(),
+            recycled,
+            recycle,
+        }
+    }
+
+    /// A chunk buffer to fill (recycled when one is free).
+    pub fn buffer(&self) -> Vec<u8> {
+        match self.recycled.try_recv() {
+            Ok(mut buffer) => {
+                buffer.clear();
+                buffer
+            }
+            Err(_) => Vec::with_capacity(CHUNK_BYTES),
+        }
+    }
+
+    /// Begins an entry of `size` bytes; returns its number.
+    pub fn start(&mut self, size: u64) -> usize {
+        let id = self.assigned.len();
+        let pick = |workers: &mut Vec<Worker>, cost: u64| {
+            let (index, worker) = workers
+                .iter_mut()
+                .enumerate()
+                .min_by_key(|(_, w)| w.load)
+                .expect("at least one worker");
+            worker.load += cost;
+            index
+        };
+        let a = pick(&mut self.workers, size.max(1));
+        let b = pick(&mut self.workers, size.max(1) * SHA512_WEIGHT);
+        self.assigned.push((a, b));
+        self.send(a, Job::Start(id, Algorithm::Sha256));
+        self.send(b, Job::Start(id, Algorithm::Sha512));
+        id
+    }
+
+    /// Hands the next bytes of entry `id` to its workers.
+    pub fn feed(&self, id: usize, chunk: Vec<u8>) {
+        let (a, b) = self.assigned[id];
+        let chunk = Arc::new(chunk);
+        self.send(a, Job::Data(id, Algorithm::Sha256, chunk.clone()));
+        self.send(b, Job::Data(id, Algorithm::Sha512, chunk));
+    }
+
+    /// Ends entry `id`.
+    pub fn finish(&self, id: usize) {
+        let (a, b) = self.assigned[id];
+        self.send(a, Job::Done(id, Algorithm::Sha256));
+        self.send(b, Job::Done(id, Algorithm::Sha512));
+    }
+
+    fn send(&self, worker: usize, job: Job) {
+        // A worker only stops when its queue closes, so sending cannot fail while it runs.
+        let _ = self.workers[worker].jobs.send(job);
+    }
+
+    /// Waits for every digest; returns them by entry number.
+    pub fn join(self) -> HashMap<usize, Digests> {
+        drop(self.recycle);
+        let mut sha256 = HashMap::new();
+        let mut sha512 = HashMap::new();
+        for worker in self.workers {
+            drop(worker.jobs);
+            for (id, algorithm, digest) in worker.handle.join().unwrap_or_default() {
+                match algorithm {
+                    Algorithm::Sha256 => sha256.insert(id, digest),
+                    Algorithm::Sha512 => sha512.insert(id, digest),
+                };
+            }
+        }
+        let mut out = HashMap::new();
+        for (id, a) in sha256 {
+            let (Some(b), Ok(a)) = (sha512.remove(&id), <[u8; 32]>::try_from(a)) else {
+                continue;
+            };
+            if let Ok(b) = <[u8; 64]>::try_from(b) {
+                out.insert(
+                    id,
+                    Digests {
+                        sha256: a,
+                        sha512: b,
+                    },
+                );
+            }
+        }
+        out
+    }
+}
+
+fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algorithm, Vec<u8>)> {
+    let mut open: HashMap<(usize, Algorithm), Hasher> = HashMap::new();
+    let mut done = Vec::new();
+    for job in queue {
+        match job {
+            Job::Start(id, algorithm) => {
+                let hasher = match algorithm {
+                    Algorithm::Sha256 => Hasher::Sha256(Sha256::new()),
+                    Algorithm::Sha512 => Hasher::Sha512(Sha512::new()),
+                };
+                open.insert((id, algorithm), hasher);
+            }
+            Job::Data(id, algorithm, chunk) => {
+                match open.get_mut(&(id, algorithm)) {
+                    Some(Hasher::Sha256(h)) => h.update(chunk.as_slice()),
+                    Some(Hasher::Sha512(h)) => h.update(chunk.as_slice()),
+                    None => {}
+                }
+                if let Ok(buffer) = Arc::try_unwrap(chunk) {
+                    let _ = recycle.try_send(buffer);
+                }
+            }
+            Job::Done(id, algorithm) => match open.remove(&(id, algorithm)) {
+                Some(Hasher::Sha256(h)) => done.push((id, algorithm, h.finalize().to_vec())),
+                Some(Hasher::Sha512(h)) => done.push((id, algorithm, h.finalize().to_vec())),
+                None => {}
+            },
+        }
+    }
+    done
+}

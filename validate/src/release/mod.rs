@@ -1,0 +1,216 @@
+//! `validate release`: a dataset release (a BagIt bag folder, its `.tar` or `.tar.zst`, or the
+//! parts of a split release) checked against BagIt 1.0 (RFC 8493), its Croissant 1.1 card and
+//! the layouts inside, written from those specs and sharing nothing with the release builder.
+//!
+//! Archives are read as one stream and never unpacked ([`tar_stream`]): every entry is checked
+//! as it passes (names, types, duplicates, case twins, header consistency), payload bytes are
+//! hashed as they stream, and only the small files the layout validators read are kept.
+
+mod archive;
+mod bagit;
+mod croissant;
+mod folder;
+mod hashing;
+mod junit;
+mod layouts;
+mod names;
+mod parquet_columns;
+mod report;
+mod split;
+pub mod tar_stream;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::tree::Tree;
+
+pub use hashing::{hash_reader, Digests};
+pub use junit::to_junit;
+pub use report::{check, PartReport, ReleaseProblem, ReleaseReport};
+
+/// The largest tag file read (manifests of very large bags included).
+pub(crate) const MAX_TAG_FILE_BYTES: u64 = 1 << 30;
+/// Decompressed bytes allowed before bag-info.txt (and its Payload-Oxum) has been read.
+pub const DEFAULT_MAX_BYTES_BEFORE_BAG_INFO: u64 = 256 << 20;
+/// The largest zstd window accepted: 2^27 = 128 MiB (zstd's own default limit).
+pub const DEFAULT_ZSTD_WINDOW_LOG_MAX: u32 = 27;
+
+/// How to validate.
+#[derive(Clone, Debug)]
+pub struct ReleaseOptions {
+    /// Completeness and sizes only: no checksums, no Croissant hashes or columns, no layouts.
+    pub fast: bool,
+    /// Decompressed bytes allowed before bag-info.txt is read.
+    pub max_bytes_before_bag_info: u64,
+    /// The largest zstd window, as a power of two.
+    pub zstd_window_log_max: u32,
+}
+
+impl Default for ReleaseOptions {
+    fn default() -> Self {
+        ReleaseOptions {
+            fast: false,
+            max_bytes_before_bag_info: DEFAULT_MAX_BYTES_BEFORE_BAG_INFO,
+            zstd_window_log_max: DEFAULT_ZSTD_WINDOW_LOG_MAX,
+        }
+    }
+}
+
+/// Why validation could not run at all (exit code 1), as opposed to problems found (4).
+#[derive(Debug, thiserror::Error)]
+pub enum ReleaseError {
+    /// Nothing at the path.
+    #[error("{path}: no such file or folder")]
+    Missing {
+        /// The path given.
+        path: String,
+    },
+    /// Neither a folder nor a regular file.
+    #[error("{path}: neither a bag folder nor an archive file")]
+    NotABag {
+        /// The path given.
+        path: String,
+    },
+    /// The file could not be opened or its first bytes read.
+    #[error("{path}: {source}")]
+    Open {
+        /// The path given.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// No path given.
+    #[error("no release path given")]
+    NoPath,
+}
+
+/// A part read: its bag, the tree of a folder in it, its root, its kind and its name.
+type ReadPart = (
+    bagit::Bag,
+    Box<dyn Fn(&str) -> Tree>,
+    Tree,
+    String,
+    Option<String>,
+);
+
+/// One part's findings before the parts are compared.
+struct Part {
+    report: PartReport,
+    problems: Vec<ReleaseProblem>,
+    info: bagit::BagInfo,
+}
+
+/// Validates the release made of `paths` (one bag, or the parts of a split release).
+pub fn validate_release(
+    paths: &[PathBuf],
+    options: &ReleaseOptions,
+) -> Result<ReleaseReport, ReleaseError> {
+    if paths.is_empty() {
+        return Err(ReleaseError::NoPath);
+    }
+    let mut parts = Vec::new();
+    for path in paths {
+        parts.push(validate_part(path, options)?);
+    }
+    let mut problems: Vec<ReleaseProblem> = Vec::new();
+    let infos: Vec<(&str, &bagit::BagInfo)> = parts
+        .iter()
+        .map(|p| (p.report.part.as_str(), &p.info))
+        .collect();
+    problems.extend(split::check_split(&infos));
+    let mut reports = Vec::new();
+    for part in parts {
+        problems.extend(part.problems);
+        reports.push(part.report);
+    }
+    problems.sort();
+    problems.dedup();
+    for report in &mut reports {
+        for problem in problems.iter().filter(|p| p.part == report.part) {
+            if !report.checks.contains(&problem.check) {
+                report.checks.push(problem.check.clone());
+            }
+        }
+    }
+    Ok(ReleaseReport {
+        valid: problems.is_empty(),
+        parts: reports,
+        problems,
+    })
+}
+
+fn validate_part(path: &Path, options: &ReleaseOptions) -> Result<Part, ReleaseError> {
+    let shown = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|_| ReleaseError::Missing {
+        path: shown.clone(),
+    })?;
+    let mut p = report::Problems::new(&shown);
+    let mut checks: Vec<String> = check::ALWAYS.iter().map(|c| c.to_string()).collect();
+    let (bag, tree_at, root, kind, bag_name): ReadPart = if meta.is_dir() {
+        let bag = folder::read_folder(path, options.fast, &mut p);
+        let root_path = path.to_path_buf();
+        let at = move |folder: &str| Tree::new(&root_path.join(folder));
+        let name = path
+            .canonicalize()
+            .ok()
+            .and_then(|c| c.file_name().map(|n| n.to_string_lossy().into_owned()));
+        (bag, Box::new(at), Tree::new(path), "folder".into(), name)
+    } else if meta.is_file() {
+        let read = archive::read_archive(path, options, &mut p)?;
+        let expected = archive_stem(path);
+        if let (Some(top), Some(expected)) = (&read.top, &expected) {
+            if top != expected {
+                p.add(
+                        check::ARCHIVE,
+                        top,
+                        format!("the top folder should be the bag's name, the archive's name without its extension ({expected:?})"),
+                    );
+            }
+        }
+        let contents = read.contents.clone();
+        let at = move |folder: &str| Tree::archive(contents.clone(), folder);
+        let root = Tree::archive(read.contents.clone(), "");
+        (read.bag, Box::new(at), root, read.kind.into(), read.top)
+    } else {
+        return Err(ReleaseError::NotABag { path: shown });
+    };
+    let info = bagit::check_bag(&bag, options.fast, &mut p);
+    let read_file = |rel: &str| -> Result<Arc<[u8]>, String> {
+        if let Some(bytes) = bag.tags.get(rel) {
+            return Ok(bytes.clone());
+        }
+        match &root {
+            Tree::Dir(dir) => std::fs::read(dir.join(rel))
+                .map(Arc::from)
+                .map_err(|e| e.to_string()),
+            Tree::Archive { contents, .. } => contents.bytes(rel).map_err(|e| e.to_string()),
+        }
+    };
+    croissant::check_croissant(&bag, &read_file, options.fast, &mut p);
+    if !options.fast {
+        checks.extend(layouts::check_layouts(&*tree_at, &root, &mut p));
+    }
+    let (payload_files, payload_bytes) = bag.payload();
+    Ok(Part {
+        report: PartReport {
+            part: shown,
+            kind,
+            bag: bag_name,
+            payload_files,
+            payload_bytes,
+            checks,
+            fast: options.fast,
+        },
+        problems: p.into_vec(),
+        info,
+    })
+}
+
+/// The archive's name without `.tar` / `.tar.zst` / `.tzst`.
+fn archive_stem(path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_str()?;
+    [".tar.zst", ".tzst", ".tar"]
+        .iter()
+        .find_map(|ext| name.strip_suffix(ext))
+        .map(str::to_string)
+}
