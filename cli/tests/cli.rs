@@ -120,10 +120,10 @@ fn unknown_topic_and_bad_arguments() {
 fn missing_file_and_damage_give_errors_and_salvage_exit_code() {
     let o = irispath(&["inspect", "/nonexistent/run.bag"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("/nonexistent/run.bag"),
-        "{}",
-        stderr(&o)
+    // The path and the operating system's reason, once.
+    assert_eq!(
+        stderr(&o).trim_end(),
+        "error: /nonexistent/run.bag: No such file or directory (os error 2)"
     );
 
     let dir = tempfile::tempdir().expect("tmp");

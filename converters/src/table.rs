@@ -1,6 +1,7 @@
 //! Parquet tables with the arrow and parquet crates: fixed writer settings (zstd level 3, one
 //! row group per 64 Ki rows, a fixed `created_by`) so the same rows give the same bytes, run
-//! metadata as the file's key-value metadata, written atomically.
+//! metadata on the Arrow schema (so pyarrow's `Table.schema.metadata`, pandas and polars see
+//! it; it lands in `ARROW:schema`) and in the file's key-value metadata, written atomically.
 
 use crate::output::write_atomic;
 use arrow_array::{ArrayRef, RecordBatch};
@@ -9,6 +10,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -26,7 +28,8 @@ pub enum TableError {
     Output(#[from] crate::output::OutputError),
 }
 
-/// Writes `columns` (named by `fields`) to `path` with `metadata` as key-value metadata.
+/// Writes `columns` (named by `fields`) to `path` with `metadata` on the Arrow schema and as
+/// the footer's key-value metadata, both sorted by key (a key given twice keeps its last value).
 pub fn write_parquet(
     path: &Path,
     fields: Vec<Field>,
@@ -34,7 +37,8 @@ pub fn write_parquet(
     metadata: &[(String, String)],
 ) -> Result<(), TableError> {
     let arrow = |e: &dyn std::fmt::Display| TableError::Arrow(format!("{}: {e}", path.display()));
-    let schema = Arc::new(Schema::new(fields));
+    let metadata: BTreeMap<String, String> = metadata.iter().cloned().collect();
+    let schema = Arc::new(Schema::new_with_metadata(fields, metadata.clone()));
     let batch = RecordBatch::try_new(schema.clone(), columns).map_err(|e| arrow(&e))?;
     let props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(
@@ -44,8 +48,8 @@ pub fn write_parquet(
         .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
         .set_key_value_metadata(Some(
             metadata
-                .iter()
-                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                .into_iter()
+                .map(|(k, v)| KeyValue::new(k, v))
                 .collect(),
         ))
         .build();

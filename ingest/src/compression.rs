@@ -44,33 +44,34 @@ pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8
             "an uncompressed size below {MAX_DECOMPRESSED} bytes, found {limit}"
         ));
     }
-    if let (Codec::Zstd, Some(size)) = (codec, size) {
-        if size
-            <= (data.len() as u64)
-                .saturating_mul(UPFRONT_RATIO)
-                .max(UPFRONT_MIN)
-        {
-            // One exact buffer; zstd refuses to write past it.
-            let out = zstd::bulk::decompress(data, size as usize)
-                .map_err(|e| format!("zstd data that expands to {size} bytes ({e})"))?;
-            if out.len() as u64 != size {
-                return Err(format!(
-                    "zstd data that expands to {size} bytes, found {}",
-                    out.len()
-                ));
-            }
-            return Ok(out);
+    // A plausible claimed size is allocated up front: one exact buffer, no copies.
+    let upfront = size.filter(|&size| {
+        size <= (data.len() as u64)
+            .saturating_mul(UPFRONT_RATIO)
+            .max(UPFRONT_MIN)
+    });
+    if let (Codec::Zstd, Some(size)) = (codec, upfront) {
+        // zstd refuses to write past the buffer.
+        let out = zstd::bulk::decompress(data, size as usize)
+            .map_err(|e| format!("zstd data that expands to {size} bytes ({e})"))?;
+        if out.len() as u64 != size {
+            return Err(format!(
+                "zstd data that expands to {size} bytes, found {}",
+                out.len()
+            ));
         }
+        return Ok(out);
     }
-    // Start no larger than the input; growth follows what actually decompresses.
-    let guess = (data.len() as u64).min(limit) as usize;
+    // Start no larger than the input (or the plausible claim); growth follows what actually
+    // decompresses.
+    let guess = upfront.unwrap_or((data.len() as u64).min(limit)) as usize;
     let mut out = Vec::with_capacity(guess);
     let read = |r: &mut dyn Read, out: &mut Vec<u8>| -> Result<(), String> {
         read_bounded(r, out, limit).map_err(|e| format!("valid {} data ({e})", codec.name()))
     };
     match codec {
         Codec::None => out.extend_from_slice(data),
-        Codec::Bz2 => read(&mut bzip2::read::BzDecoder::new(data), &mut out)?,
+        Codec::Bz2 => bz2_bounded(data, &mut out, limit)?,
         Codec::Lz4 => read(&mut lz4_flex::frame::FrameDecoder::new(data), &mut out)?,
         Codec::Zstd => {
             let mut dec = zstd::stream::read::Decoder::with_buffer(data)
@@ -128,6 +129,36 @@ fn read_bounded(r: &mut dyn Read, out: &mut Vec<u8>, limit: u64) -> std::io::Res
     }
 }
 
+/// Decompresses one bz2 stream straight into `out`'s spare capacity (no intermediate buffer,
+/// no zero-filling), growing it by doubling but never past `limit + 1` bytes of capacity.
+fn bz2_bounded(data: &[u8], out: &mut Vec<u8>, limit: u64) -> Result<(), String> {
+    let cap_limit = usize::try_from(limit.saturating_add(1)).unwrap_or(usize::MAX);
+    let mut d = bzip2::Decompress::new(false);
+    loop {
+        if out.len() == out.capacity() {
+            if out.len() >= cap_limit {
+                // More output than the limit allows: the caller reports the size.
+                return Ok(());
+            }
+            let want = (out.capacity().max(4096) * 2).min(cap_limit);
+            out.reserve_exact(want - out.len());
+        }
+        let (read, written) = (d.total_in(), out.len());
+        let rest = data.get(read as usize..).unwrap_or_default();
+        match d.decompress_vec(rest, out) {
+            Ok(bzip2::Status::StreamEnd) => return Ok(()),
+            Ok(_) if d.total_in() == read && out.len() == written => {
+                return Err(format!(
+                    "valid bz2 data (the stream ends after {read} of {} bytes without its end marker)",
+                    data.len()
+                ))
+            }
+            Ok(_) => {}
+            Err(e) => return Err(format!("valid bz2 data ({e})")),
+        }
+    }
+}
+
 /// Compresses with fixed settings (deterministic output).
 pub fn compress(codec: Codec, data: &[u8]) -> std::io::Result<Vec<u8>> {
     use std::io::Write;
@@ -178,5 +209,11 @@ mod tests {
             }
         }
         assert!(decompress(Codec::Zstd, b"x", Some(MAX_DECOMPRESSED + 1)).is_err());
+        // A bz2 stream cut short, with the size known and unknown.
+        let packed = compress(Codec::Bz2, &data).expect("compresses");
+        for size in [Some(data.len() as u64), None] {
+            let err = decompress(Codec::Bz2, &packed[..packed.len() - 20], size).expect_err("cut");
+            assert!(err.contains("without its end marker"), "{err}");
+        }
     }
 }

@@ -28,7 +28,12 @@ def rotate(q, v):
 def main():
     recording, table = pathlib.Path(sys.argv[1]), sys.argv[2]
     t = pq.read_table(table)
-    meta = {k.decode(): v.decode() for k, v in (pq.read_metadata(table).metadata or {}).items() if not k.startswith(b'ARROW')}
+    # What pandas and polars users see: the Arrow schema's metadata (pyarrow takes the schema
+    # from ARROW:schema); the Parquet footer must carry the same pairs.
+    meta = {k.decode(): v.decode() for k, v in (t.schema.metadata or {}).items()}
+    footer = {k.decode(): v.decode() for k, v in (pq.read_metadata(table).metadata or {}).items() if not k.startswith(b'ARROW')}
+    if footer != meta:
+        raise SystemExit(f'footer metadata {footer} differs from the schema metadata {meta}')
     stamps, vertical = [], []
     with AnyReader([recording]) as reader:
         conns = [c for c in reader.connections if c.msgtype == 'sensor_msgs/msg/Imu']

@@ -26,7 +26,12 @@ def nearest_rank(values, q):
 def main():
     out = pathlib.Path(sys.argv[1])
     table = pq.read_table(out / 'pairs.parquet')
-    meta = {k.decode(): v.decode() for k, v in pq.read_metadata(out / 'pairs.parquet').metadata.items() if not k.startswith(b'ARROW')}
+    # What pandas and polars users see: the Arrow schema's metadata (pyarrow takes the schema
+    # from ARROW:schema); the Parquet footer must carry the same pairs.
+    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    footer = {k.decode(): v.decode() for k, v in (pq.read_metadata(out / 'pairs.parquet').metadata or {}).items() if not k.startswith(b'ARROW')}
+    if footer != meta:
+        raise SystemExit(f'footer metadata {footer} differs from the schema metadata {meta}')
     lo_q, hi_q = float(meta['ir8_low_percentile']), float(meta['ir8_high_percentile'])
     rows = table.to_pylist()
     result = {'rows': len(rows), 'columns': table.column_names, 'metadata': meta, 'pairs': []}

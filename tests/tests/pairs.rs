@@ -54,6 +54,9 @@ fn pairs(warp: WarpModel, name: &str) -> (Vec<PairRow>, PathBuf) {
 /// or two wide, so a class there says nothing about the warp.
 const CLASS_CHECK_RANGE_M: f64 = 15.0;
 
+/// Height of the synthetic world's ground in the vehicle frame.
+const GROUND_Z_M: f64 = -0.3;
+
 /// IR pixels whose ground point lies within CLASS_CHECK_RANGE_M of the IR camera.
 fn near_ground(manifest: &std::path::Path) -> Vec<bool> {
     use irispath_converters::pairs::Plane;
@@ -63,7 +66,7 @@ fn near_ground(manifest: &std::path::Path) -> Vec<bool> {
     let frames = role_frames(&run).expect("frames");
     let ir_frame = &frames[&irispath_ingest::role::SensorRole::Ir];
     let ir = &cal.cameras[ir_frame];
-    let plane = Plane::ground(&cal.graph.pose("base_link", ir_frame).expect("pose"), -0.3);
+    let plane = Plane::ground(&cal.graph.pose("base_link", ir_frame).expect("pose"), GROUND_Z_M);
     (0..ir.height)
         .flat_map(|v| (0..ir.width).map(move |u| (u, v)))
         .map(|(u, v)| {
@@ -102,10 +105,10 @@ fn class_agreement(map: &WarpMap, near: &[bool], s: &Scenario, row: &PairRow) ->
 #[test]
 fn ground_warp_puts_rgb_on_the_ir_view() {
     let f = fixture();
-    let (rows, out) = pairs(WarpModel::Ground { z_m: -0.3 }, "ground");
+    let (rows, out) = pairs(WarpModel::Ground { z_m: GROUND_Z_M }, "ground");
     assert!(rows.len() >= 15, "{}", rows.len());
     let run = Run::open(&f.manifest, &OpenOptions::default()).expect("open");
-    let map = ground_map(&run, -0.3).expect("map");
+    let map = ground_map(&run, GROUND_Z_M).expect("map");
     let near = near_ground(&f.manifest);
     let mut worst = 1.0f64;
     for r in &rows {
@@ -170,26 +173,146 @@ fn ground_warp_puts_rgb_on_the_ir_view() {
 }
 
 fn irispath_source_ir_md5(manifest: &std::path::Path) -> std::collections::HashMap<i64, String> {
-    use irispath_ingest::views::{ImageView, MessageView};
     use md5::{Digest, Md5};
-    let run = Run::open(manifest, &OpenOptions::default()).expect("open");
-    let conns = run.recording.topic_connections("/thermal/image_raw");
     let mut out = std::collections::HashMap::new();
+    source_images(manifest, Scenario::topic(SensorId::Ir), |stamp, img| {
+        out.insert(
+            stamp,
+            Md5::digest(img.data)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect(),
+        );
+    });
+    out
+}
+
+/// Calls `f` with the header stamp and view of every image on `topic` of the run.
+fn source_images(
+    manifest: &std::path::Path,
+    topic: &str,
+    mut f: impl FnMut(i64, &irispath_ingest::views::ImageView<'_>),
+) {
+    use irispath_ingest::views::{ImageView, MessageView};
+    let run = Run::open(manifest, &OpenOptions::default()).expect("open");
+    let conns = run.recording.topic_connections(topic);
     for m in run.recording.messages(Some(&conns)) {
         let m = m.expect("message");
         let s = m.connection.schema.as_ref().expect("schema");
         let v =
             irispath_ingest::codec::decode(s, &m.data, m.connection.info.encoding).expect("decode");
         let img = ImageView::from_value(s, &v).expect("image");
-        out.insert(
-            img.header.stamp_ns,
-            Md5::digest(img.data)
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect(),
-        );
+        f(img.header.stamp_ns, &img);
     }
-    out
+}
+
+/// Row-major 3x3 of a JSON array of 9 numbers.
+fn matrix3(v: &Value) -> nalgebra::Matrix3<f64> {
+    let e: Vec<f64> = v
+        .as_array()
+        .expect("9 numbers")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect();
+    assert_eq!(e.len(), 9, "{v}");
+    nalgebra::Matrix3::from_row_slice(&e)
+}
+
+/// The recorded homography is the mapping the images were warped with: against the exact
+/// ground mapping of the synthetic rig's true cameras (x_rgb ~ H x_ir between undistorted
+/// pixels) it lands within a fraction of a pixel, and OpenCV re-warping the source RGB with
+/// the table's H (undistort IR, H, distort RGB, bilinear) reproduces the written image. The
+/// rig's lenses are distorted (plumb_bob on both cameras), so both models take part.
+#[test]
+fn recorded_homography_is_the_warp() {
+    use nalgebra::{Point3, Vector3};
+    let f = fixture();
+    let (rows, out) = pairs(WarpModel::Ground { z_m: GROUND_Z_M }, "homography");
+    let v: Value = serde_json::from_str(&peer("pairs_check.py", &[out.as_os_str()])).expect("json");
+    let rig = f.scenario.rig();
+    let (ir, rgb) = (&rig.ir_camera, &rig.rgb_camera);
+    assert!(ir.distortion.iter().chain(&rgb.distortion).any(|d| *d != 0.0));
+    let ir_in_rgb = rig.rgb_in_ir().inverse();
+    // The ground plane n . X = d in the IR frame.
+    let vehicle_in_ir = rig.ir_camera_optical.inverse();
+    let normal = vehicle_in_ir.rotation * Vector3::z();
+    let d = normal.dot(&(vehicle_in_ir * Point3::new(0.0, 0.0, GROUND_Z_M)).coords);
+    let mut errors = Vec::new();
+    for p in v["pairs"].as_array().expect("pairs") {
+        let h = matrix3(&p["warp"]);
+        for vpx in (0..ir.height).step_by(4) {
+            for upx in (0..ir.width).step_by(4) {
+                let ray = ir.ray(f64::from(upx), f64::from(vpx));
+                let t = d / normal.dot(&ray);
+                if !(t > 0.0) || (ray * t).norm() > CLASS_CHECK_RANGE_M {
+                    continue;
+                }
+                let x_rgb = ir_in_rgb * Point3::from(ray * t);
+                let exact = (
+                    rgb.fx * x_rgb.x / x_rgb.z + rgb.cx,
+                    rgb.fy * x_rgb.y / x_rgb.z + rgb.cy,
+                );
+                let x = h * Vector3::new(ir.fx * ray.x + ir.cx, ir.fy * ray.y + ir.cy, 1.0);
+                errors.push((x.x / x.z - exact.0).hypot(x.y / x.z - exact.1));
+            }
+        }
+    }
+    assert!(errors.len() > 1_000, "{} ground pixels", errors.len());
+    errors.sort_by(f64::total_cmp);
+    let (median, p90) = (errors[errors.len() / 2], errors[errors.len() * 9 / 10]);
+    eprintln!("recorded H against the exact ground mapping: median {median:.2e} px, p90 {p90:.2e} px");
+    assert!(median <= 0.5 && p90 <= 0.5, "median {median} px, p90 {p90} px");
+
+    // Re-warp the sources with the recorded H (OpenCV) and compare with the written images.
+    let sources = f.dir.path().join("homography-sources");
+    std::fs::create_dir_all(&sources).expect("dir");
+    let wanted: std::collections::HashMap<i64, i64> =
+        rows.iter().map(|r| (r.rgb_stamp_ns, r.ir_stamp_ns)).collect();
+    let mut paths = serde_json::Map::new();
+    source_images(&f.manifest, Scenario::topic(SensorId::Rgb), |stamp, img| {
+        let Some(ir_stamp) = wanted.get(&stamp) else {
+            return;
+        };
+        let decoded = irispath_converters::encode::decode_image(img).expect("rgb");
+        let path = sources.join(format!("{stamp}.png"));
+        std::fs::write(&path, irispath_converters::encode::png(&decoded).expect("png")).expect("write");
+        paths.insert(ir_stamp.to_string(), Value::from(path.display().to_string()));
+    });
+    assert_eq!(paths.len(), rows.len(), "a source RGB for every pair");
+    let cams = serde_json::json!({
+        "ir": {"K": ir.k(), "D": ir.distortion},
+        "rgb": {"K": rgb.k(), "D": rgb.distortion},
+        "sources": paths,
+    });
+    let cams_path = f.dir.path().join("homography-cameras.json");
+    std::fs::write(&cams_path, cams.to_string()).expect("write");
+    let r: Value = serde_json::from_str(&peer(
+        "pairs_rewarp.py",
+        &[out.as_os_str(), cams_path.as_os_str()],
+    ))
+    .expect("json");
+    let checked = r["pairs"].as_array().expect("pairs");
+    assert_eq!(checked.len(), rows.len());
+    let mut worst = 0.0f64;
+    for p in checked {
+        let compared = p["compared"].as_u64().expect("count");
+        let opaque = p["written_opaque"].as_u64().expect("count");
+        assert!(
+            compared * 100 >= opaque * 95,
+            "pair {}: the recorded H reaches {compared} of the {opaque} written pixels",
+            p["ir_stamp_ns"]
+        );
+        for (c, m) in p["mean_abs_diff"].as_array().expect("diff").iter().enumerate() {
+            let m = m.as_f64().expect("mean");
+            worst = worst.max(m);
+            assert!(
+                m < 1.0,
+                "pair {} channel {c}: re-warped with the recorded H differs by {m:.2} grey levels",
+                p["ir_stamp_ns"]
+            );
+        }
+    }
+    eprintln!("OpenCV re-warp with the recorded H against the written images: worst mean {worst:.3} grey levels");
 }
 
 #[test]
@@ -208,7 +331,7 @@ fn depth_and_lidar_warps() {
         .all(|p| p["warp"].is_null() && p["warp_model"] == "lidar_depth"));
     // On flat ground the LiDAR depth reproduces the ground warp where it has returns.
     let run = Run::open(&f.manifest, &OpenOptions::default()).expect("open");
-    let ground = ground_map(&run, -0.3).expect("map");
+    let ground = ground_map(&run, GROUND_Z_M).expect("map");
     assert!(
         rows.iter()
             .all(|r| r.coverage > 0.2 && r.coverage <= ground.coverage() + 1e-9),
@@ -226,7 +349,7 @@ fn depth_and_lidar_warps() {
 }
 
 fn rows_ground_h() -> Option<[f64; 9]> {
-    pairs(WarpModel::Ground { z_m: -0.3 }, "ground-h")
+    pairs(WarpModel::Ground { z_m: GROUND_Z_M }, "ground-h")
         .0
         .first()
         .and_then(|r| r.warp)
@@ -234,8 +357,8 @@ fn rows_ground_h() -> Option<[f64; 9]> {
 
 #[test]
 fn pairs_are_deterministic() {
-    let (_, a) = pairs(WarpModel::Ground { z_m: -0.3 }, "det-a");
-    let (_, b) = pairs(WarpModel::Ground { z_m: -0.3 }, "det-b");
+    let (_, a) = pairs(WarpModel::Ground { z_m: GROUND_Z_M }, "det-a");
+    let (_, b) = pairs(WarpModel::Ground { z_m: GROUND_Z_M }, "det-b");
     assert_eq!(
         std::fs::read(a.join("pairs.parquet")).expect("a"),
         std::fs::read(b.join("pairs.parquet")).expect("b")

@@ -111,11 +111,9 @@ pub(super) fn open_path(
         let dir = path.parent().unwrap_or(Path::new("."));
         return Ok(open_folder(dir, salvage)?.1);
     }
-    if !path.exists() {
-        return Err(IngestError::io(
-            path,
-            std::io::Error::new(std::io::ErrorKind::NotFound, "no such file or folder"),
-        ));
+    // The operating system's own reason (missing, permission denied, ...).
+    if let Err(e) = std::fs::metadata(path) {
+        return Err(IngestError::io(path, e));
     }
     Ok(vec![open_container(path, salvage)?])
 }
