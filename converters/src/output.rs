@@ -25,11 +25,31 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(err)?;
     }
+    let tmp = partial_path(path);
+    // A write that fails (a full disk) removes its temporary: nothing is left behind.
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.map_err(err)
+}
+
+/// The temporary name `path` is written under.
+pub fn partial_path(path: &Path) -> PathBuf {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(PARTIAL_SUFFIX);
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(err)
+    PathBuf::from(tmp)
+}
+
+/// Removes the temporary of `path` a killed run left; whether there was one.
+pub fn remove_partial_of(path: &Path) -> Result<bool, OutputError> {
+    let tmp = partial_path(path);
+    if tmp.symlink_metadata().is_err() {
+        return Ok(false);
+    }
+    std::fs::remove_file(&tmp)
+        .map(|()| true)
+        .map_err(|source| OutputError { path: tmp, source })
 }
 
 /// Removes `*.partial` files a killed run left under `dir`.

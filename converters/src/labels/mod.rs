@@ -98,6 +98,10 @@ pub fn write_labels(
     opts: &LabelOptions,
     progress: &dyn Progress,
 ) -> Result<(Vec<LabelRow>, LabelSummary), ConvertError> {
+    let base = table_path.parent().map(PathBuf::from).unwrap_or_default();
+    // Leftovers of a killed run (only ours: the table may sit in any folder).
+    crate::output::remove_partials(&base.join("images"))?;
+    crate::output::remove_partial_of(table_path)?;
     let cal = load_calibration(run).map_err(RunError::from)?;
     let frames = role_frames(run).map_err(RunError::from)?;
     let synced = crate::assemble::synchronise_run(run)?;
@@ -106,7 +110,6 @@ pub fn write_labels(
     let bounds = run.manifest.odometry.bounds_ns();
     let vertical = vertical_acceleration(run)?;
     let (windows, left_out) = label_windows(&vertical, primary, bounds, opts)?;
-    let base = table_path.parent().map(PathBuf::from).unwrap_or_default();
     let mut plan = Plan::default();
     let mut rows = Vec::new();
     for &camera in &opts.cameras {
