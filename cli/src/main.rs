@@ -45,6 +45,9 @@ enum Command {
     Pairs(commands::pairs::Args),
     /// The IMU-based traversability cost of the terrain under the robot, tied to image patches (Parquet).
     Labels(commands::labels::Args),
+    /// Build a dataset release: many runs into one BagIt bag with a Croissant card and archives.
+    #[command(subcommand)]
+    Release(commands::release::Action),
     /// Check a KITTI raw, KITTI odometry or nuScenes folder against what its readers rely on.
     Validate(commands::validate::Args),
     /// Synthesise a run and push it through every stage that exists.
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::Convert(a) => commands::convert::run(a),
+        Command::Release(a) => commands::release::run(a),
         Command::Validate(a) => commands::validate::run(a),
         Command::Labels(a) => commands::labels::run(a),
         Command::Pairs(a) => commands::pairs::run(a),

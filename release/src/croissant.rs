@@ -32,6 +32,7 @@ fn context() -> Value {
         "data": {"@id": "cr:data", "@type": "@json"},
         "dataType": {"@id": "cr:dataType", "@type": "@vocab"},
         "dct": "http://purl.org/dc/terms/",
+        "equivalentProperty": "cr:equivalentProperty",
         "examples": {"@id": "cr:examples", "@type": "@json"},
         "extract": "cr:extract",
         "field": "cr:field",
@@ -52,6 +53,7 @@ fn context() -> Value {
         "regex": "cr:regex",
         "repeated": "cr:repeated",
         "replace": "cr:replace",
+        "samplingRate": "cr:samplingRate",
         "sc": "https://schema.org/",
         "separator": "cr:separator",
         "source": "cr:source",
@@ -68,7 +70,11 @@ fn columns(schema_text: &str) -> Vec<(String, &'static str, bool, Option<String>
     };
     let names: Vec<String> = schema["required"]
         .as_array()
-        .map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect())
+        .map(|a| {
+            a.iter()
+                .filter_map(|v| v.as_str().map(String::from))
+                .collect()
+        })
         .unwrap_or_default();
     names
         .into_iter()
@@ -83,7 +89,11 @@ fn columns(schema_text: &str) -> Vec<(String, &'static str, bool, Option<String>
             let item = if array {
                 p["items"]["type"].as_str().unwrap_or("string")
             } else {
-                types.iter().copied().find(|t| *t != "null").unwrap_or("string")
+                types
+                    .iter()
+                    .copied()
+                    .find(|t| *t != "null")
+                    .unwrap_or("string")
             };
             let data_type = match item {
                 "integer" => "sc:Integer",
@@ -97,7 +107,11 @@ fn columns(schema_text: &str) -> Vec<(String, &'static str, bool, Option<String>
         .collect()
 }
 
-fn fields(record_set: &str, source: Value, cols: &[(String, &'static str, bool, Option<String>)]) -> Vec<Value> {
+fn fields(
+    record_set: &str,
+    source: Value,
+    cols: &[(String, &'static str, bool, Option<String>)],
+) -> Vec<Value> {
     cols.iter()
         .map(|(name, data_type, array, description)| {
             let mut f = Map::new();
@@ -121,7 +135,10 @@ fn fields(record_set: &str, source: Value, cols: &[(String, &'static str, bool, 
 }
 
 fn license_url(spdx: &str) -> String {
-    if spdx.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '+')) {
+    if spdx
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '+'))
+    {
         format!("https://spdx.org/licenses/{spdx}.html")
     } else {
         spdx.to_string()
@@ -180,26 +197,92 @@ pub fn croissant(
     let has = |l: Layout| layouts.contains(&l);
     let mut sets: Vec<(&str, &str, &str, Vec<String>)> = Vec::new();
     if has(Layout::KittiRaw) {
-        sets.push(("kitti-raw-image_00", "KITTI raw image_00: IR, 16-bit PNG, raw counts", "image/png", vec!["data/kitti-raw/*/*/image_00/data/*.png".into()]));
-        sets.push(("kitti-raw-image_02", "KITTI raw image_02: RGB, 8-bit PNG", "image/png", vec!["data/kitti-raw/*/*/image_02/data/*.png".into()]));
+        sets.push((
+            "kitti-raw-image_00",
+            "KITTI raw image_00: IR, 16-bit PNG, raw counts",
+            "image/png",
+            vec!["data/kitti-raw/*/*/image_00/data/*.png".into()],
+        ));
+        sets.push((
+            "kitti-raw-image_02",
+            "KITTI raw image_02: RGB, 8-bit PNG",
+            "image/png",
+            vec!["data/kitti-raw/*/*/image_02/data/*.png".into()],
+        ));
     }
     if has(Layout::KittiOdometry) {
-        sets.push(("kitti-odometry-image_0", "KITTI odometry image_0: IR, 16-bit PNG", "image/png", vec!["data/kitti-odometry/sequences/*/image_0/*.png".into()]));
-        sets.push(("kitti-odometry-image_2", "KITTI odometry image_2: RGB, 8-bit PNG", "image/png", vec!["data/kitti-odometry/sequences/*/image_2/*.png".into()]));
+        sets.push((
+            "kitti-odometry-image_0",
+            "KITTI odometry image_0: IR, 16-bit PNG",
+            "image/png",
+            vec!["data/kitti-odometry/sequences/*/image_0/*.png".into()],
+        ));
+        sets.push((
+            "kitti-odometry-image_2",
+            "KITTI odometry image_2: RGB, 8-bit PNG",
+            "image/png",
+            vec!["data/kitti-odometry/sequences/*/image_2/*.png".into()],
+        ));
     }
     if has(Layout::Nuscenes) {
-        sets.push(("nuscenes-cam_front", "nuScenes CAM_FRONT (RGB, JPEG), key frames and sweeps", "image/jpeg", vec!["data/nuscenes/samples/CAM_FRONT/*.jpg".into(), "data/nuscenes/sweeps/CAM_FRONT/*.jpg".into()]));
-        sets.push(("nuscenes-cam_front_thermal", "nuScenes CAM_FRONT_THERMAL (IR, 16-bit PNG), key frames and sweeps", "image/png", vec!["data/nuscenes/samples/CAM_FRONT_THERMAL/*.png".into(), "data/nuscenes/sweeps/CAM_FRONT_THERMAL/*.png".into()]));
+        sets.push((
+            "nuscenes-cam_front",
+            "nuScenes CAM_FRONT (RGB, JPEG), key frames and sweeps",
+            "image/jpeg",
+            vec![
+                "data/nuscenes/samples/CAM_FRONT/*.jpg".into(),
+                "data/nuscenes/sweeps/CAM_FRONT/*.jpg".into(),
+            ],
+        ));
+        sets.push((
+            "nuscenes-cam_front_thermal",
+            "nuScenes CAM_FRONT_THERMAL (IR, 16-bit PNG), key frames and sweeps",
+            "image/png",
+            vec![
+                "data/nuscenes/samples/CAM_FRONT_THERMAL/*.png".into(),
+                "data/nuscenes/sweeps/CAM_FRONT_THERMAL/*.png".into(),
+            ],
+        ));
     }
     if has(Layout::Pairs) {
-        sets.push(("pairs-tables", "The pairs tables, one Hive partition per run", "application/x-parquet", vec!["data/pairs/*/part-0.parquet".into()]));
-        sets.push(("pairs-ir", "Pairs: the IR image as recorded (16-bit PNG)", "image/png", vec!["data/pairs/*/ir/*.png".into()]));
-        sets.push(("pairs-ir8", "Pairs: the 8-bit IR rendering (PNG)", "image/png", vec!["data/pairs/*/ir8/*.png".into()]));
-        sets.push(("pairs-rgb", "Pairs: RGB warped into the IR camera (RGBA PNG)", "image/png", vec!["data/pairs/*/rgb/*.png".into()]));
+        sets.push((
+            "pairs-tables",
+            "The pairs tables, one Hive partition per run",
+            "application/x-parquet",
+            vec!["data/pairs/*/part-0.parquet".into()],
+        ));
+        sets.push((
+            "pairs-ir",
+            "Pairs: the IR image as recorded (16-bit PNG)",
+            "image/png",
+            vec!["data/pairs/*/ir/*.png".into()],
+        ));
+        sets.push((
+            "pairs-ir8",
+            "Pairs: the 8-bit IR rendering (PNG)",
+            "image/png",
+            vec!["data/pairs/*/ir8/*.png".into()],
+        ));
+        sets.push((
+            "pairs-rgb",
+            "Pairs: RGB warped into the IR camera (RGBA PNG)",
+            "image/png",
+            vec!["data/pairs/*/rgb/*.png".into()],
+        ));
     }
     if has(Layout::Labels) {
-        sets.push(("labels-tables", "The labels tables, one Hive partition per run", "application/x-parquet", vec!["data/labels/*/part-0.parquet".into()]));
-        sets.push(("labels-images", "The camera frames the labels' patches are in (PNG)", "image/png", vec!["data/labels/*/images/*/*.png".into()]));
+        sets.push((
+            "labels-tables",
+            "The labels tables, one Hive partition per run",
+            "application/x-parquet",
+            vec!["data/labels/*/part-0.parquet".into()],
+        ));
+        sets.push((
+            "labels-images",
+            "The camera frames the labels' patches are in (PNG)",
+            "image/png",
+            vec!["data/labels/*/images/*/*.png".into()],
+        ));
     }
     for (id, d, f, inc) in &sets {
         distribution.push(file_set(id, d, f, inc));
@@ -223,7 +306,12 @@ pub fn croissant(
             "field": fields("pairs", json!({"fileSet": {"@id": "pairs-tables"}}), &columns(PAIRS_SCHEMA)),
         }));
     }
-    let mut meta_cols = vec![("run_id".to_string(), "sc:Text", false, Some("The run identifier.".to_string()))];
+    let mut meta_cols = vec![(
+        "run_id".to_string(),
+        "sc:Text",
+        false,
+        Some("The run identifier.".to_string()),
+    )];
     meta_cols.extend(columns(METADATA_SCHEMA));
     let run_fields: Vec<Value> = meta_cols
         .iter()
@@ -244,7 +332,10 @@ pub fn croissant(
         .map(|r| {
             let mut row = Map::new();
             for (name, _, _, _) in &meta_cols {
-                row.insert(format!("runs/{name}"), r.get(name).cloned().unwrap_or(Value::Null));
+                row.insert(
+                    format!("runs/{name}"),
+                    r.get(name).cloned().unwrap_or(Value::Null),
+                );
             }
             Value::Object(row)
         })
@@ -266,7 +357,10 @@ pub fn croissant(
             p.insert("@type".into(), json!("sc:Person"));
             p.insert("name".into(), json!(c.name));
             if let Some(a) = &c.affiliation {
-                p.insert("affiliation".into(), json!({"@type": "sc:Organization", "name": a}));
+                p.insert(
+                    "affiliation".into(),
+                    json!({"@type": "sc:Organization", "name": a}),
+                );
             }
             if let Some(e) = &c.email {
                 p.insert("email".into(), json!(e));
@@ -313,6 +407,9 @@ mod tests {
         let p = columns(PAIRS_SCHEMA);
         let warp = p.iter().find(|c| c.0 == "warp").expect("warp");
         assert!(warp.2, "warp is an array column");
-        assert_eq!(license_url("CC-BY-4.0"), "https://spdx.org/licenses/CC-BY-4.0.html");
+        assert_eq!(
+            license_url("CC-BY-4.0"),
+            "https://spdx.org/licenses/CC-BY-4.0.html"
+        );
     }
 }

@@ -72,10 +72,7 @@ fn refused(path: &Path) -> impl FnOnce(Vec<Problem>) -> ReleaseError + '_ {
 }
 
 /// Opens every run; manifest problems of all runs at once (keyed by the `runs` entry).
-fn open_runs(
-    m: &ReleaseManifest,
-    runs: &[resolve::ReleaseRun],
-) -> Result<Vec<Run>, ReleaseError> {
+fn open_runs(m: &ReleaseManifest, runs: &[resolve::ReleaseRun]) -> Result<Vec<Run>, ReleaseError> {
     let opened: Vec<Result<Run, RunError>> = runs
         .par_iter()
         .map(|r| Run::open(&r.manifest, &OpenOptions::default()))
@@ -105,12 +102,18 @@ fn open_runs(
         if let Some((_, key)) = ids.iter().find(|(id, _)| *id == run.id()) {
             problems.push(Problem::new(
                 r.key.as_str(),
-                format!("run ids unique in the release, `{}` is also the id of a run of {key}", run.id()),
+                format!(
+                    "run ids unique in the release, `{}` is also the id of a run of {key}",
+                    run.id()
+                ),
             ));
         }
         ids.push((run.id(), r.key.as_str()));
     }
-    let run_paths: Vec<String> = out.iter().map(|r| format!("data/runs/{}", r.id())).collect();
+    let run_paths: Vec<String> = out
+        .iter()
+        .map(|r| format!("data/runs/{}", r.id()))
+        .collect();
     problems.extend(names::check_paths(run_paths.iter().map(String::as_str)));
     if problems.is_empty() {
         Ok(out)
@@ -121,7 +124,10 @@ fn open_runs(
 }
 
 /// Builds the release `opts.manifest` into `opts.out`.
-pub fn build(opts: &BuildOptions, progress: &dyn BuildProgress) -> Result<BuildSummary, ReleaseError> {
+pub fn build(
+    opts: &BuildOptions,
+    progress: &dyn BuildProgress,
+) -> Result<BuildSummary, ReleaseError> {
     let m = ReleaseManifest::load(&opts.manifest).map_err(refused(&opts.manifest))?;
     let release_runs = resolve::resolve_runs(&m).map_err(refused(&m.path))?;
     let runs = open_runs(&m, &release_runs)?;
@@ -160,8 +166,17 @@ pub fn build(opts: &BuildOptions, progress: &dyn BuildProgress) -> Result<BuildS
     let built: Vec<(payload::Part, PathBuf, PathBuf, PartSummary)> = parts
         .par_iter()
         .map(|part| {
-            build_part(&m, part, &staged, &entries, &uses, &staging, &options_sha256, progress)
-                .map(|(bag, archive, s)| (part.clone(), bag, archive, s))
+            build_part(
+                &m,
+                part,
+                &staged,
+                &entries,
+                &uses,
+                &staging,
+                &options_sha256,
+                progress,
+            )
+            .map(|(bag, archive, s)| (part.clone(), bag, archive, s))
         })
         .collect::<Result<_, _>>()?;
     progress.step("publishing");
@@ -224,7 +239,10 @@ fn build_part(
         &bag_dir,
         &hashed,
         &info,
-        &[("croissant.json", card_bytes), ("release.json", release_json)],
+        &[
+            ("croissant.json", card_bytes),
+            ("release.json", release_json),
+        ],
     )?;
     let mut names: Vec<String> = tags.iter().map(|(n, _)| n.clone()).collect();
     names.extend(hashed.iter().map(|h| h.name.clone()));
@@ -280,7 +298,10 @@ fn publish(
         std::fs::rename(&bag_dir, &dest).map_err(ReleaseError::io(&bag_dir))?;
         let archive_dest = out.join(&summary.archive);
         std::fs::rename(&archive_path, &archive_dest).map_err(ReleaseError::io(&archive_path))?;
-        sums.push((summary.archive.display().to_string(), summary.archive_sha256.clone()));
+        sums.push((
+            summary.archive.display().to_string(),
+            summary.archive_sha256.clone(),
+        ));
         summary.bag = dest;
         summary.archive = archive_dest;
         parts.push(summary);

@@ -7,6 +7,7 @@ pub mod inspect;
 pub mod labels;
 pub mod pairs;
 pub mod poses;
+pub mod release;
 pub mod run;
 pub mod sync;
 pub mod synth;

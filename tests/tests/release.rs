@@ -1,0 +1,590 @@
+//! `release build`: two synthetic runs built into one BagIt bag with a Croissant card and
+//! deterministic pax archives, judged by bagit-python (folder and tar extracted by Python's
+//! tarfile with filter="data"), bdbag, mlcroissant (validate and load), DuckDB (Hive-partitioned
+//! Parquet), nuscenes-devkit (the merged dataroot) and pykitti (each drive and sequence); byte
+//! identical with 1 and 2 threads; split by run (zstd) and by layout; refused builds name the
+//! problem.
+
+use irispath_e2e::{peer, python, synth_run};
+use irispath_ingest::writer::OutputFormat;
+use irispath_release::{build, BuildOptions, BuildSummary, Quiet, ReleaseError};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// Image size and length of the synthetic runs: small, so the whole file stays fast.
+const RGB_SIZE: (u32, u32) = (384, 288);
+const SECONDS: f64 = 2.0;
+const BAG: &str = "irispath-test-1.0.0";
+
+struct Runs {
+    dir: tempfile::TempDir,
+    /// run.toml of the day run (the night run is found by the release's glob).
+    day: PathBuf,
+}
+
+fn runs() -> &'static Runs {
+    static R: OnceLock<Runs> = OnceLock::new();
+    R.get_or_init(|| {
+        let dir = tempfile::tempdir().expect("tmp");
+        let mut manifests = Vec::new();
+        for (name, night) in [("day", false), ("night", true)] {
+            let d = dir.path().join("runs").join(name);
+            std::fs::create_dir_all(&d).expect("mkdir");
+            use irispath_synth::recording::{write_recording, RecordingOptions};
+            let scenario = irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(
+                SECONDS, night, RGB_SIZE,
+            ))
+            .expect("scenario");
+            let w = write_recording(
+                &scenario,
+                &d.join("run.bag"),
+                &RecordingOptions {
+                    format: OutputFormat::Ros1,
+                    rgb_jpeg: false,
+                },
+                &|_, _| {},
+            )
+            .expect("synthetic run");
+            manifests.push(w.manifest);
+        }
+        Runs {
+            day: manifests[0].clone(),
+            dir,
+        }
+    })
+}
+
+/// Writes a release.toml in the runs' folder; `extra` is appended.
+fn release_toml(name: &str, runs_list: &str, extra: &str) -> PathBuf {
+    let r = runs();
+    let path = r.dir.path().join(name);
+    let text = format!(
+        "runs = {runs_list}\n\n[release]\nname = \"irispath-test\"\nversion = \"1.0.0\"\ndescription = \"Two synthetic Copernicus drives, day and night\"\nlicense = \"CC-BY-4.0\"\nurl = \"https://example.org/irispath\"\ncreators = [{{ name = \"A. Maintainer\", affiliation = \"Some Lab\" }}]\ndate_published = 2026-12-16\ncitation = \"irispath test release\"\n{extra}"
+    );
+    std::fs::write(&path, text).expect("release.toml");
+    path
+}
+
+fn build_with(manifest: &Path, out: &Path, threads: usize) -> Result<BuildSummary, ReleaseError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    pool.install(|| {
+        build(
+            &BuildOptions {
+                manifest: manifest.to_path_buf(),
+                out: out.to_path_buf(),
+            },
+            &Quiet,
+        )
+    })
+}
+
+/// The unsplit, uncompressed release built with one thread (and, for determinism, with two).
+struct Built {
+    dist: PathBuf,
+    summary: BuildSummary,
+}
+
+const BOTH_RUNS: &str = r#"["runs/day/run.run.toml", "runs/night/*.toml"]"#;
+
+fn built(threads: usize) -> &'static Built {
+    static ONE: OnceLock<Built> = OnceLock::new();
+    static TWO: OnceLock<Built> = OnceLock::new();
+    let cell = if threads == 1 { &ONE } else { &TWO };
+    cell.get_or_init(|| {
+        let manifest = release_toml("release.toml", BOTH_RUNS, "");
+        let dist = runs().dir.path().join(format!("dist-{threads}"));
+        let summary = build_with(&manifest, &dist, threads).expect("release build");
+        Built { dist, summary }
+    })
+}
+
+fn os(p: &Path) -> &OsStr {
+    p.as_os_str()
+}
+
+fn json(text: &str) -> Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("peer printed bad JSON ({e}): {text}"))
+}
+
+/// Every file under `dir` with its bytes, by relative path.
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(d: &Path, base: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(d).expect("read_dir") {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                walk(&p, base, out);
+            } else {
+                let rel = p
+                    .strip_prefix(base)
+                    .expect("prefix")
+                    .to_string_lossy()
+                    .into_owned();
+                out.insert(rel, std::fs::read(&p).expect("read"));
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn venv_tool(name: &str) -> PathBuf {
+    python().parent().expect("venv bin").join(name)
+}
+
+#[test]
+fn the_bag_is_valid_for_bagit_python_and_lists_every_file() {
+    let b = built(1);
+    let bag = b.dist.join(BAG);
+    let out = json(&peer("release_check.py", &["bagit".as_ref(), os(&bag)]));
+    assert_eq!(out["valid"], true, "{out}");
+    assert_eq!(out["algorithms"], serde_json::json!(["sha256", "sha512"]));
+    let info = &out["info"];
+    assert_eq!(info["Bagging-Date"], "2026-12-16");
+    assert_eq!(info["External-Identifier"], BAG);
+    assert_eq!(info["Source-Organization"], "Some Lab");
+    assert!(info["Bag-Software-Agent"]
+        .as_str()
+        .unwrap_or("")
+        .starts_with("irispath "));
+    assert!(
+        info.get("Bag-Count").is_none(),
+        "an unsplit release is no group"
+    );
+    // Every payload file is in both manifests, sorted by bytes, LF only.
+    let files = tree(&bag.join("data"));
+    for m in ["manifest-sha256.txt", "manifest-sha512.txt"] {
+        let text = std::fs::read_to_string(bag.join(m)).expect("manifest");
+        assert!(!text.contains('\r'));
+        let names: Vec<&str> = text
+            .lines()
+            .map(|l| l.split_once("  ").expect("line").1)
+            .collect();
+        let mut sorted = names.clone();
+        sorted.sort();
+        assert_eq!(names, sorted, "{m} sorted by bytes");
+        assert_eq!(names.len(), files.len(), "{m} lists every payload file");
+    }
+    let tags = std::fs::read_to_string(bag.join("tagmanifest-sha256.txt")).expect("tagmanifest");
+    for t in [
+        "bag-info.txt",
+        "bagit.txt",
+        "croissant.json",
+        "manifest-sha256.txt",
+        "manifest-sha512.txt",
+        "release.json",
+    ] {
+        assert!(
+            tags.lines().any(|l| l.ends_with(&format!("  {t}"))),
+            "{t} in the tagmanifest"
+        );
+    }
+    // The layouts are merged: one nuScenes dataroot, a drive and a sequence per run, partitions.
+    for p in [
+        "nuscenes/v1.0-trainval/scene.json",
+        "kitti-raw/2024_03_14/calib_cam_to_cam.txt",
+        "kitti-raw/2024_03_14/2024_03_14_drive_0001_sync/image_00/timestamps.txt",
+        "kitti-raw/2024_03_14/2024_03_14_drive_0002_sync/image_00/timestamps.txt",
+        "kitti-odometry/sequences/00/times.txt",
+        "kitti-odometry/sequences/01/times.txt",
+        "labels/run_id=synth-day/part-0.parquet",
+        "labels/run_id=synth-night/part-0.parquet",
+        "pairs/run_id=synth-day/part-0.parquet",
+        "pairs/run_id=synth-night/part-0.parquet",
+        "runs/synth-day/run.json",
+        "runs/synth-night/run.json",
+    ] {
+        assert!(files.contains_key(p), "data/{p} missing");
+    }
+    let release: Value =
+        serde_json::from_slice(&std::fs::read(bag.join("release.json")).expect("release.json"))
+            .expect("json");
+    assert_eq!(release["runs"][0]["id"], "synth-day");
+    assert_eq!(release["runs"][1]["kitti_drive"], 2);
+    let rec = &release["runs"][0]["recordings"][0];
+    assert_eq!(rec["path"], "runs/day/run.bag");
+    assert_eq!(
+        rec["bytes"].as_u64(),
+        std::fs::metadata(runs().day.with_file_name("run.bag"))
+            .map(|m| m.len())
+            .ok()
+    );
+    assert_eq!(release["options_sha256"].as_str().map(str::len), Some(64));
+    assert!(release["runs"][1]["counts"]["labels"]["rows"].as_u64() > Some(0));
+}
+
+#[test]
+fn the_tar_extracted_with_the_data_filter_is_a_valid_bag_with_fixed_metadata() {
+    let b = built(1);
+    let tar = b.dist.join(format!("{BAG}.tar"));
+    let dest = tempfile::tempdir().expect("tmp");
+    let out = json(&peer(
+        "release_check.py",
+        &["extract".as_ref(), os(&tar), os(dest.path())],
+    ));
+    assert_eq!(
+        out["extracted"],
+        serde_json::json!([BAG]),
+        "one top folder named like the bag"
+    );
+    let v = json(&peer(
+        "release_check.py",
+        &["bagit".as_ref(), os(&dest.path().join(BAG))],
+    ));
+    assert_eq!(v["valid"], true, "{v}");
+    let info = json(&peer("release_check.py", &["tarinfo".as_ref(), os(&tar)]));
+    let members = info["members"].as_array().expect("members");
+    let names: Vec<&str> = members
+        .iter()
+        .map(|m| m["name"].as_str().unwrap_or(""))
+        .collect();
+    let mut sorted = names.clone();
+    sorted.sort();
+    assert_eq!(names, sorted, "entries sorted by name bytes");
+    for m in members {
+        assert_eq!(m["mtime"], 1_797_379_200, "{m}");
+        assert_eq!((m["uid"].as_u64(), m["gid"].as_u64()), (Some(0), Some(0)));
+        assert_eq!(
+            (m["uname"].as_str(), m["gname"].as_str()),
+            (Some(""), Some(""))
+        );
+        match m["type"].as_str() {
+            Some("5") => assert_eq!(m["mode"], 0o755),
+            Some("0") => assert_eq!(m["mode"], 0o644),
+            t => panic!("only files and folders, found {t:?}: {m}"),
+        }
+        let pax = m["pax"].as_object().expect("pax");
+        assert!(
+            !pax.contains_key("atime") && !pax.contains_key("ctime"),
+            "{m}"
+        );
+    }
+    // SHA256SUMS in `sha256sum -c` format.
+    let check = Command::new("sha256sum")
+        .arg("-c")
+        .arg("SHA256SUMS")
+        .current_dir(&b.dist)
+        .output()
+        .expect("sha256sum");
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stdout)
+    );
+    // bdbag validates the archived bag too.
+    let bd = Command::new(venv_tool("bdbag"))
+        .args(["--validate", "full"])
+        .arg(&tar)
+        .output()
+        .expect("bdbag");
+    assert!(
+        bd.status.success(),
+        "bdbag: {}",
+        String::from_utf8_lossy(&bd.stderr)
+    );
+}
+
+#[test]
+fn croissant_validates_and_loads_the_labels_rows() {
+    let b = built(1);
+    let card = b.dist.join(BAG).join("croissant.json");
+    let cache = tempfile::tempdir().expect("cache");
+    let v = Command::new(venv_tool("mlcroissant"))
+        .args(["validate", "--jsonld"])
+        .arg(&card)
+        .env("CROISSANT_CACHE", cache.path())
+        .output()
+        .expect("mlcroissant");
+    assert!(
+        v.status.success(),
+        "mlcroissant validate: {}{}",
+        String::from_utf8_lossy(&v.stdout),
+        String::from_utf8_lossy(&v.stderr)
+    );
+    let out = Command::new(python())
+        .arg(irispath_e2e::repo().join("tests/peers/release_check.py"))
+        .arg("croissant")
+        .arg(&card)
+        .env("CROISSANT_CACHE", cache.path())
+        .output()
+        .expect("release_check");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = json(&text);
+    assert_eq!(out["equal"], true, "{out}");
+    assert!(out["parquet_rows"].as_u64() > Some(0));
+    // Only the nullable integer columns go through pandas' float64 (see release_check.py).
+    for c in out["compared_as_float64"].as_array().expect("list") {
+        assert!(
+            ["image_stamp_ns", "patch_size"].contains(&c.as_str().unwrap_or("")),
+            "{out}"
+        );
+    }
+    assert_eq!(out["runs"], serde_json::json!(["synth-day", "synth-night"]));
+}
+
+#[test]
+fn duckdb_reads_every_runs_rows_from_the_hive_partitions() {
+    let b = built(1);
+    let out = json(&peer(
+        "release_check.py",
+        &["duckdb".as_ref(), os(&b.dist.join(BAG).join("data"))],
+    ));
+    for (id, counts) in &b.summary.runs {
+        let labels = counts.labels.as_ref().expect("labels").rows as u64;
+        let pairs = counts.pairs.as_ref().expect("pairs").pairs as u64;
+        assert_eq!(out["labels"][id].as_u64(), Some(labels), "{out}");
+        assert_eq!(out["pairs"][id].as_u64(), Some(pairs), "{out}");
+    }
+}
+
+#[test]
+fn nuscenes_devkit_loads_every_scene_and_pykitti_every_drive() {
+    let b = built(1);
+    let data = b.dist.join(BAG).join("data");
+    let out = json(&peer(
+        "release_check.py",
+        &["nuscenes".as_ref(), os(&data.join("nuscenes"))],
+    ));
+    let logs: Vec<&str> = out["scenes"]
+        .as_array()
+        .expect("scenes")
+        .iter()
+        .map(|s| s["log"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(logs, ["synth-day", "synth-night"], "{out}");
+    let (mut samples, mut sample_data) = (0, 0);
+    for (_, c) in &b.summary.runs {
+        let c = c.convert.as_ref().expect("convert");
+        samples += c.nuscenes_samples;
+        sample_data += c.nuscenes_sample_data;
+    }
+    assert_eq!(out["samples"].as_u64(), Some(samples as u64));
+    assert_eq!(out["sample_data"].as_u64(), Some(sample_data as u64));
+    assert_eq!(out["maps"], 2);
+    for s in out["scenes"].as_array().expect("scenes") {
+        assert_eq!(s["samples"], s["nbr_samples"], "{s}");
+    }
+    let raw = data.join("kitti-raw");
+    for (i, (_, c)) in b.summary.runs.iter().enumerate() {
+        let frames = c.convert.as_ref().expect("convert").kitti_frames as u64;
+        let drive = format!("{:04}", i + 1);
+        let k = json(&peer(
+            "kitti_check.py",
+            &[
+                "raw".as_ref(),
+                os(&raw),
+                "2024_03_14".as_ref(),
+                drive.as_ref(),
+            ],
+        ));
+        assert_eq!(k["frames"].as_u64(), Some(frames), "drive {drive}");
+        let seq = format!("{i:02}");
+        let o = json(&peer(
+            "kitti_check.py",
+            &[
+                "odometry".as_ref(),
+                os(&data.join("kitti-odometry")),
+                seq.as_ref(),
+            ],
+        ));
+        assert_eq!(o["frames"].as_u64(), Some(frames), "sequence {seq}");
+    }
+}
+
+#[test]
+fn builds_with_one_and_two_threads_are_byte_identical() {
+    let (a, b) = (built(1), built(2));
+    let (ta, tb) = (tree(&a.dist), tree(&b.dist));
+    assert_eq!(ta.keys().collect::<Vec<_>>(), tb.keys().collect::<Vec<_>>());
+    for (k, v) in &ta {
+        assert!(v == &tb[k], "{k} differs between 1 and 2 threads");
+    }
+    assert!(ta.contains_key("SHA256SUMS"));
+    assert!(
+        !ta.keys().any(|k| k.contains(".building")),
+        "no staging left behind"
+    );
+}
+
+#[test]
+fn split_by_run_gives_one_zstd_bag_per_run_in_a_group() {
+    let manifest = release_toml(
+        "release-run.toml",
+        BOTH_RUNS,
+        "[archive]\nsplit = \"run\"\ncompression = \"zstd\"\n",
+    );
+    let dist = runs().dir.path().join("dist-run");
+    let s = build_with(&manifest, &dist, 2).expect("build");
+    let names: Vec<&str> = s.parts.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [format!("{BAG}-synth-day"), format!("{BAG}-synth-night")]
+    );
+    let sums = std::fs::read_to_string(dist.join("SHA256SUMS")).expect("sums");
+    assert_eq!(sums.lines().count(), 2);
+    for (k, p) in s.parts.iter().enumerate() {
+        assert!(p.archive.to_string_lossy().ends_with(".tar.zst"));
+        let v = json(&peer("release_check.py", &["bagit".as_ref(), os(&p.bag)]));
+        assert_eq!(v["valid"], true, "{v}");
+        assert_eq!(v["info"]["Bag-Group-Identifier"], BAG);
+        assert_eq!(v["info"]["Bag-Count"], format!("{} of 2", k + 1));
+        let dest = tempfile::tempdir().expect("tmp");
+        peer(
+            "release_check.py",
+            &["extract".as_ref(), os(&p.archive), os(dest.path())],
+        );
+        let v = json(&peer(
+            "release_check.py",
+            &["bagit".as_ref(), os(&dest.path().join(&p.name))],
+        ));
+        assert_eq!(v["valid"], true, "extracted {}: {v}", p.name);
+        // The part holds its own run only; its drive keeps its release number.
+        let data = p.bag.join("data");
+        assert!(data
+            .join(format!(
+                "runs/{}/run.json",
+                if k == 0 { "synth-day" } else { "synth-night" }
+            ))
+            .is_file());
+        assert!(data
+            .join(format!(
+                "kitti-raw/2024_03_14/2024_03_14_drive_000{}_sync",
+                k + 1
+            ))
+            .is_dir());
+        let scenes: Value = serde_json::from_slice(
+            &std::fs::read(data.join("nuscenes/v1.0-trainval/scene.json")).expect("scene"),
+        )
+        .expect("json");
+        assert_eq!(scenes.as_array().map(Vec::len), Some(1));
+    }
+    let check = Command::new("sha256sum")
+        .arg("-c")
+        .arg("SHA256SUMS")
+        .current_dir(&dist)
+        .output()
+        .expect("sha256sum");
+    assert!(check.status.success());
+}
+
+#[test]
+fn split_by_layout_gives_one_bag_per_layout() {
+    let manifest = release_toml(
+        "release-layout.toml",
+        BOTH_RUNS,
+        "[layouts]\ninclude = [\"labels\", \"kitti-odometry\"]\n[archive]\nsplit = \"layout\"\n",
+    );
+    let dist = runs().dir.path().join("dist-layout");
+    let s = build_with(&manifest, &dist, 2).expect("build");
+    let names: Vec<&str> = s.parts.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [format!("{BAG}-kitti-odometry"), format!("{BAG}-labels")]
+    );
+    for p in &s.parts {
+        let v = json(&peer("release_check.py", &["bagit".as_ref(), os(&p.bag)]));
+        assert_eq!(v["valid"], true, "{v}");
+        let top: Vec<String> = std::fs::read_dir(p.bag.join("data"))
+            .expect("data")
+            .map(|e| e.expect("e").file_name().to_string_lossy().into_owned())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let layout = p.name.trim_start_matches(&format!("{BAG}-")).to_string();
+        assert_eq!(top, [layout, "runs".to_string()], "{}", p.name);
+    }
+}
+
+fn refused(manifest: &Path) -> Vec<irispath_converters::Problem> {
+    let dist = manifest.with_extension("dist");
+    match build_with(manifest, &dist, 2) {
+        Err(ReleaseError::Refused { problems, .. }) => {
+            assert!(
+                !dist.join("SHA256SUMS").exists(),
+                "a refused build leaves nothing that looks complete"
+            );
+            problems
+        }
+        Err(e) => panic!("refused expected, failed: {e}"),
+        Ok(_) => panic!("refused expected, built"),
+    }
+}
+
+#[test]
+fn names_equal_but_for_case_are_refused_naming_the_path() {
+    let r = runs();
+    let text = std::fs::read_to_string(&r.day)
+        .expect("run.toml")
+        .replace("id = \"synth-day\"", "id = \"SYNTH-DAY\"");
+    std::fs::write(r.day.with_file_name("upper.run.toml"), text).expect("write");
+    let manifest = release_toml(
+        "release-case.toml",
+        r#"["runs/day/run.run.toml", "runs/day/upper.run.toml"]"#,
+        "",
+    );
+    let problems = refused(&manifest);
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.key == "data/runs/SYNTH-DAY" && p.message.contains("data/runs/synth-day")),
+        "{problems:?}"
+    );
+}
+
+#[test]
+fn a_bad_release_toml_is_refused_with_every_problem() {
+    let path = runs().dir.path().join("bad-release.toml");
+    std::fs::write(
+        &path,
+        "runs = [\"nothing/*.toml\"]\n[release]\nname = \"x y\"\nversion = \"1\"\n",
+    )
+    .expect("write");
+    let problems = refused(&path);
+    let keys: Vec<&str> = problems.iter().map(|p| p.key.as_str()).collect();
+    assert!(
+        keys.contains(&"release.name") && keys.contains(&"release"),
+        "{problems:?}"
+    );
+    let ok_schema = release_toml("release-nomatch.toml", r#"["nothing/*.toml"]"#, "");
+    let problems = refused(&ok_schema);
+    assert_eq!(problems[0].key, "runs[0]", "{problems:?}");
+}
+
+#[test]
+fn runs_of_one_date_with_different_calibrations_are_refused_naming_both() {
+    let r = runs();
+    // The same rig with a smaller RGB image: other intrinsics, same date.
+    let d = r.dir.path().join("runs/other");
+    std::fs::create_dir_all(&d).expect("mkdir");
+    let (_, w) = synth_run(&d, SECONDS, (320, 240), OutputFormat::Ros1);
+    let text = std::fs::read_to_string(&w.manifest)
+        .expect("run.toml")
+        .replace("id = \"synth-day\"", "id = \"synth-day-small\"");
+    std::fs::write(&w.manifest, text).expect("write");
+    let manifest = release_toml(
+        "release-calib.toml",
+        r#"["runs/day/run.run.toml", "runs/other/run.run.toml"]"#,
+        "[layouts]\ninclude = [\"kitti-raw\"]\n",
+    );
+    let problems = refused(&manifest);
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.key.starts_with("data/kitti-raw/2024_03_14/calib_")
+                && p.message.contains("`synth-day`")
+                && p.message.contains("`synth-day-small`")),
+        "{problems:?}"
+    );
+}
