@@ -10,6 +10,7 @@ evil TAR OUT CASE      the tar with one hostile entry added: traversal, symlink,
 bomb OUT CASE          pre-info: 300 MiB of zeros before bag-info.txt; post-oxum: a bag whose
                        Payload-Oxum is tiny followed by 100 MiB of zeros; window: a zstd frame
                        with a 256 MiB window. All zstd.
+info BAG LABEL VALUE.. sets bag-info labels with bagit-python (tag manifests regenerated).
 validate BAG           bagit-python's verdict: prints valid or invalid.
 junit FILE             junitparser's failure count of a JUnit XML file.
 """
@@ -252,6 +253,15 @@ def bomb(out, case):
                 entry(tf, "bomb/data/x.bin", b"0123456789")
 
 
+def info(bag, *pairs):
+    import bagit
+
+    b = bagit.Bag(bag)
+    for label, value in zip(pairs[::2], pairs[1::2]):
+        b.info[label] = value
+    b.save(manifests=False)
+
+
 def validate(bag):
     import bagit
 
@@ -286,6 +296,8 @@ def main():
         evil(*args)
     elif cmd == "bomb":
         bomb(*args)
+    elif cmd == "info":
+        info(*args)
     elif cmd == "validate":
         validate(*args)
     elif cmd == "junit":

@@ -378,3 +378,43 @@ fn json_document_has_the_documented_shape() {
         assert!(first[key].is_string(), "{key} in {first}");
     }
 }
+
+#[test]
+fn split_release_parts_are_checked_together() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let parts: Vec<PathBuf> = (1..=2)
+        .map(|k| {
+            let bag = dir.path().join(format!("{NAME}-part{k}"));
+            copy_dir(&fixture().bag, &bag);
+            let count = format!("{k} of 2");
+            py(&[
+                "info".as_ref(),
+                bag.as_os_str(),
+                "Bag-Group-Identifier".as_ref(),
+                NAME.as_ref(),
+                "Bag-Count".as_ref(),
+                count.as_ref(),
+            ]);
+            bag
+        })
+        .collect();
+    let both = validate(&[&parts[0], &parts[1]]);
+    assert!(both.valid, "{}", shown(&both));
+    assert_eq!(both.parts.len(), 2);
+    // Part 2 claims to be part 1 too: two parts numbered 1, none numbered 2.
+    py(&[
+        "info".as_ref(),
+        parts[1].as_os_str(),
+        "Bag-Count".as_ref(),
+        "1 of 2".as_ref(),
+    ]);
+    let clash = validate(&[&parts[0], &parts[1]]);
+    assert!(
+        clash
+            .problems
+            .iter()
+            .any(|p| p.check == check::SPLIT && p.message.contains("[2]")),
+        "{}",
+        shown(&clash)
+    );
+}
