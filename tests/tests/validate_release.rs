@@ -21,6 +21,8 @@ const PEER: &str = "validate_release_peer.py";
 
 struct Fixture {
     _dir: tempfile::TempDir,
+    /// run.toml of the synthetic run.
+    manifest: PathBuf,
     bag: PathBuf,
     tar: PathBuf,
     zst: PathBuf,
@@ -53,6 +55,7 @@ fn fixture() -> &'static Fixture {
         ]);
         Fixture {
             _dir: dir,
+            manifest: w.manifest,
             bag,
             tar,
             zst,
@@ -417,4 +420,53 @@ fn split_release_parts_are_checked_together() {
         "{}",
         shown(&clash)
     );
+}
+
+/// The release builder's own output (`irispath release build`, crate irispath-release) passes:
+/// the folder, its `.tar.zst`, and one part of a release split by layout.
+#[test]
+fn the_release_builders_output_is_valid() {
+    use irispath_release::{build, BuildOptions, Quiet};
+    let f = fixture();
+    let dir = tempfile::tempdir().expect("tmp");
+    for (name, archive) in [
+        ("whole", "split = \"none\"\ncompression = \"zstd\""),
+        ("split", "split = \"layout\"\ncompression = \"none\""),
+    ] {
+        let toml = dir.path().join(format!("{name}.toml"));
+        let text = format!(
+            "runs = [{:?}]\n\n[release]\nname = \"built-{name}\"\nversion = \"1.0.0\"\ndescription = \"one synthetic run\"\nlicense = \"CC-BY-4.0\"\nurl = \"https://example.org/irispath\"\ncreators = [{{ name = \"A. Maintainer\", affiliation = \"Some Lab\" }}]\ndate_published = 2026-12-16\ncitation = \"test\"\n\n[archive]\n{archive}\n",
+            f.manifest.display().to_string()
+        );
+        fs::write(&toml, text).expect("release.toml");
+        let dist = dir.path().join(format!("dist-{name}"));
+        let summary = build(
+            &BuildOptions {
+                manifest: toml,
+                out: dist,
+            },
+            &Quiet,
+        )
+        .expect("release build");
+        let mut archives = Vec::new();
+        for part in &summary.parts {
+            for path in [&part.bag, &part.archive] {
+                let report = validate(&[path]);
+                assert!(report.valid, "{name}: {}", shown(&report));
+                assert!(report.parts[0].payload_files > 0);
+                if name == "whole" {
+                    let layouts = report.parts[0]
+                        .checks
+                        .iter()
+                        .filter(|c| c.starts_with(check::LAYOUT_PREFIX))
+                        .count();
+                    assert_eq!(layouts, 3, "{:?}", report.parts[0].checks);
+                }
+            }
+            archives.push(part.archive.clone());
+        }
+        let all: Vec<&Path> = archives.iter().map(PathBuf::as_path).collect();
+        let report = validate(&all);
+        assert!(report.valid, "{name}, all parts: {}", shown(&report));
+    }
 }
