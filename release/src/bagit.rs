@@ -113,13 +113,21 @@ pub fn write_tag_files(
         ),
         (
             "manifest-sha256.txt".into(),
-            manifest_txt(payload.iter().map(|h| (h.name.as_str(), h.digests.sha256.as_str())))
-                .into_bytes(),
+            manifest_txt(
+                payload
+                    .iter()
+                    .map(|h| (h.name.as_str(), h.digests.sha256.as_str())),
+            )
+            .into_bytes(),
         ),
         (
             "manifest-sha512.txt".into(),
-            manifest_txt(payload.iter().map(|h| (h.name.as_str(), h.digests.sha512.as_str())))
-                .into_bytes(),
+            manifest_txt(
+                payload
+                    .iter()
+                    .map(|h| (h.name.as_str(), h.digests.sha512.as_str())),
+            )
+            .into_bytes(),
         ),
     ];
     for (name, bytes) in extra {

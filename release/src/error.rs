@@ -19,7 +19,7 @@ pub enum ReleaseError {
     Run {
         run: String,
         #[source]
-        source: irispath_converters::convert::ConvertError,
+        source: Box<irispath_converters::convert::ConvertError>,
     },
     /// A file could not be read or written.
     #[error("{path}: {source}")]

@@ -73,13 +73,14 @@ fn refused(path: &Path) -> impl FnOnce(Vec<Problem>) -> ReleaseError + '_ {
 
 /// Opens every run; manifest problems of all runs at once (keyed by the `runs` entry).
 fn open_runs(m: &ReleaseManifest, runs: &[resolve::ReleaseRun]) -> Result<Vec<Run>, ReleaseError> {
-    let opened: Vec<Result<Run, RunError>> = runs
+    let opened: Vec<Result<Run, Box<RunError>>> = runs
         .par_iter()
-        .map(|r| Run::open(&r.manifest, &OpenOptions::default()))
+        .map(|r| Run::open(&r.manifest, &OpenOptions::default()).map_err(Box::new))
         .collect();
     let mut problems = Vec::new();
     let mut out = Vec::new();
     for (r, o) in runs.iter().zip(opened) {
+        let o = o.map_err(|e| *e);
         let name = resolve::relative_name(&m.base(), &r.manifest);
         match o {
             Ok(run) => out.push(run),
@@ -92,7 +93,7 @@ fn open_runs(m: &ReleaseManifest, runs: &[resolve::ReleaseRun]) -> Result<Vec<Ru
             Err(e) => {
                 return Err(ReleaseError::Run {
                     run: name,
-                    source: e.into(),
+                    source: Box::new(e.into()),
                 })
             }
         }

@@ -120,7 +120,20 @@ impl Date {
             return None;
         }
         let leap = (year % 4 == 0 && year % 100 != 0) || year % 400 == 0;
-        let days = [31, if leap { 29 } else { 28 }, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+        let days = [
+            31,
+            if leap { 29 } else { 28 },
+            31,
+            30,
+            31,
+            30,
+            31,
+            31,
+            30,
+            31,
+            30,
+            31,
+        ];
         (day >= 1 && day <= days[month as usize - 1]).then_some(Date { year, month, day })
     }
 
@@ -227,8 +240,12 @@ impl ReleaseManifest {
         if !problems.is_empty() {
             return Err(problems);
         }
-        let doc: Document = serde_json::from_value(json.clone())
-            .map_err(|e| vec![Problem::new("(document)", format!("a release manifest ({e})"))])?;
+        let doc: Document = serde_json::from_value(json.clone()).map_err(|e| {
+            vec![Problem::new(
+                "(document)",
+                format!("a release manifest ({e})"),
+            )]
+        })?;
         let date = Date::parse(&doc.release.date_published).ok_or_else(|| {
             vec![Problem::new(
                 "release.date_published",
@@ -294,6 +311,14 @@ url = "https://example.org/irispath"
 creators = [{ name = "A. Maintainer", affiliation = "Some Lab" }]
 date_published = 2026-12-16
 "#;
+
+    #[test]
+    fn the_example_release_parses() {
+        let text = include_str!("../../manifests/example-release.toml");
+        let m = ReleaseManifest::parse(text, Path::new("manifests/example-release.toml"))
+            .expect("the example is valid");
+        assert_eq!(m.layouts, Layout::ALL.to_vec());
+    }
 
     #[test]
     fn schema_compiles() {

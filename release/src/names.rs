@@ -18,9 +18,14 @@ pub fn unsafe_name(path: &str) -> Option<&'static str> {
         .split('/')
         .any(|c| c.starts_with(char::is_whitespace) || c.ends_with(char::is_whitespace))
     {
-        return Some("has a component with leading or trailing whitespace (bagit-python strips it)");
+        return Some(
+            "has a component with leading or trailing whitespace (bagit-python strips it)",
+        );
     }
-    if path.split('/').any(|c| c.is_empty() || c == "." || c == "..") {
+    if path
+        .split('/')
+        .any(|c| c.is_empty() || c == "." || c == "..")
+    {
         return Some("has an empty, `.` or `..` component");
     }
     None
@@ -49,7 +54,10 @@ pub fn check_paths<'a>(paths: impl IntoIterator<Item = &'a str> + Clone) -> Vec<
     let mut problems = Vec::new();
     for p in paths.clone() {
         if let Some(why) = unsafe_name(p) {
-            problems.push(Problem::new(p, format!("a name BagIt tools keep intact: it {why}")));
+            problems.push(Problem::new(
+                p,
+                format!("a name BagIt tools keep intact: it {why}"),
+            ));
         }
     }
     let mut all: Vec<String> = Vec::new();

@@ -39,14 +39,21 @@ pub struct Entry {
 }
 
 fn rel_files(root: &Path) -> Result<Vec<(String, PathBuf)>, ReleaseError> {
-    fn walk(dir: &Path, prefix: &str, out: &mut Vec<(String, PathBuf)>) -> Result<(), ReleaseError> {
+    fn walk(
+        dir: &Path,
+        prefix: &str,
+        out: &mut Vec<(String, PathBuf)>,
+    ) -> Result<(), ReleaseError> {
         let entries = std::fs::read_dir(dir).map_err(ReleaseError::io(dir))?;
         for e in entries {
             let e = e.map_err(ReleaseError::io(dir))?;
-            let name = e.file_name().into_string().map_err(|n| ReleaseError::Data {
-                path: dir.join(&n),
-                message: "a UTF-8 file name".into(),
-            })?;
+            let name = e
+                .file_name()
+                .into_string()
+                .map_err(|n| ReleaseError::Data {
+                    path: dir.join(&n),
+                    message: "a UTF-8 file name".into(),
+                })?;
             let rel = if prefix.is_empty() {
                 name
             } else {
@@ -145,7 +152,12 @@ pub fn shared_file_conflicts(
             by_rel.entry(e.rel.as_str()).or_default().push(e);
         }
     }
-    let id = |k: usize| runs.iter().find(|r| r.run.index == k).map(|r| r.id.as_str()).unwrap_or("?");
+    let id = |k: usize| {
+        runs.iter()
+            .find(|r| r.run.index == k)
+            .map(|r| r.id.as_str())
+            .unwrap_or("?")
+    };
     let mut problems = Vec::new();
     for (rel, group) in by_rel.into_iter().filter(|(_, g)| g.len() > 1) {
         let first = bytes_of(group[0])?;
@@ -258,10 +270,11 @@ pub fn merge_tables(paths: &[&Path]) -> Result<Vec<u8>, ReleaseError> {
     let mut seen: HashMap<String, usize> = HashMap::new();
     for p in paths {
         let text = read(p)?;
-        let records: Vec<Value> = serde_json::from_slice(&text).map_err(|e| ReleaseError::Data {
-            path: p.to_path_buf(),
-            message: format!("a nuScenes table (a JSON array of records): {e}"),
-        })?;
+        let records: Vec<Value> =
+            serde_json::from_slice(&text).map_err(|e| ReleaseError::Data {
+                path: p.to_path_buf(),
+                message: format!("a nuScenes table (a JSON array of records): {e}"),
+            })?;
         for r in records {
             let token = r
                 .get("token")
@@ -310,7 +323,10 @@ pub fn materialize(
 ) -> Result<Vec<PayloadFile>, ReleaseError> {
     let mut by_rel: BTreeMap<&str, Vec<&Entry>> = BTreeMap::new();
     for &i in &part.entries {
-        by_rel.entry(entries[i].rel.as_str()).or_default().push(&entries[i]);
+        by_rel
+            .entry(entries[i].rel.as_str())
+            .or_default()
+            .push(&entries[i]);
     }
     let jobs: Vec<(&str, Vec<&Entry>)> = by_rel.into_iter().collect();
     jobs.par_iter()
@@ -331,7 +347,9 @@ pub fn materialize(
                     let bytes = merge_tables(&paths)?;
                     std::fs::write(&dest, bytes).map_err(ReleaseError::io(&dest))?;
                 }
-                Source::Bytes(b) => std::fs::write(&dest, b.as_slice()).map_err(ReleaseError::io(&dest))?,
+                Source::Bytes(b) => {
+                    std::fs::write(&dest, b.as_slice()).map_err(ReleaseError::io(&dest))?
+                }
                 Source::File(p) => {
                     if uses.get(p).copied().unwrap_or(0) <= 1 {
                         std::fs::rename(p, &dest).map_err(ReleaseError::io(p))?;
@@ -374,11 +392,22 @@ mod tests {
         let d = tempfile::tempdir().expect("tmp");
         let a = d.path().join("a.json");
         let b = d.path().join("b.json");
-        std::fs::write(&a, r#"[{"token": "s1", "channel": "CAM_FRONT"}, {"token": "x", "v": 1}]"#).expect("w");
-        std::fs::write(&b, r#"[{"token": "s1", "channel": "CAM_FRONT"}, {"token": "y", "v": 2}]"#).expect("w");
+        std::fs::write(
+            &a,
+            r#"[{"token": "s1", "channel": "CAM_FRONT"}, {"token": "x", "v": 1}]"#,
+        )
+        .expect("w");
+        std::fs::write(
+            &b,
+            r#"[{"token": "s1", "channel": "CAM_FRONT"}, {"token": "y", "v": 2}]"#,
+        )
+        .expect("w");
         let merged: Vec<Value> =
             serde_json::from_slice(&merge_tables(&[&a, &b]).expect("merge")).expect("json");
-        let tokens: Vec<&str> = merged.iter().map(|r| r["token"].as_str().unwrap_or("")).collect();
+        let tokens: Vec<&str> = merged
+            .iter()
+            .map(|r| r["token"].as_str().unwrap_or(""))
+            .collect();
         assert_eq!(tokens, ["s1", "x", "y"]);
         std::fs::write(&b, r#"[{"token": "x", "v": 3}]"#).expect("w");
         let e = merge_tables(&[&a, &b]).expect_err("conflict");

@@ -47,8 +47,10 @@ pub fn resolve_runs(m: &ReleaseManifest) -> Result<Vec<ReleaseRun>, Vec<Problem>
             match glob::glob(&pattern) {
                 Err(e) => problems.push(Problem::new(&key, format!("a valid glob ({e})"))),
                 Ok(paths) => {
-                    let mut matches: Vec<PathBuf> =
-                        paths.filter_map(Result::ok).filter(|p| p.is_file()).collect();
+                    let mut matches: Vec<PathBuf> = paths
+                        .filter_map(Result::ok)
+                        .filter(|p| p.is_file())
+                        .collect();
                     matches.sort_by(|a, b| a.as_os_str().cmp(b.as_os_str()));
                     if matches.is_empty() {
                         problems.push(Problem::new(
@@ -142,7 +144,10 @@ mod tests {
             .iter()
             .map(|r| relative_name(d.path(), &r.manifest))
             .collect();
-        assert_eq!(names, ["runs/z.toml", "runs/a.toml", "runs/b.toml", "runs/c.toml"]);
+        assert_eq!(
+            names,
+            ["runs/z.toml", "runs/a.toml", "runs/b.toml", "runs/c.toml"]
+        );
         assert_eq!((runs[1].drive(), runs[1].sequence()), (2, 1));
         assert_eq!(runs[3].key, "runs[1]");
     }
@@ -151,7 +156,10 @@ mod tests {
     fn every_problem_is_reported() {
         let d = tempfile::tempdir().expect("tmp");
         std::fs::write(d.path().join("a.toml"), "").expect("write");
-        let m = manifest(d.path(), &["missing.toml", "*.nothing", "a.toml", "./a.toml"]);
+        let m = manifest(
+            d.path(),
+            &["missing.toml", "*.nothing", "a.toml", "./a.toml"],
+        );
         let p = resolve_runs(&m).expect_err("refused");
         let keys: Vec<&str> = p.iter().map(|p| p.key.as_str()).collect();
         assert_eq!(keys, ["runs[0]", "runs[1]", "runs[3]"], "{p:?}");
@@ -162,6 +170,9 @@ mod tests {
         let d = tempfile::tempdir().expect("tmp");
         std::fs::create_dir_all(d.path().join("a/b")).expect("mkdir");
         std::fs::write(d.path().join("x.bag"), "").expect("write");
-        assert_eq!(relative_name(&d.path().join("a/b"), &d.path().join("x.bag")), "../../x.bag");
+        assert_eq!(
+            relative_name(&d.path().join("a/b"), &d.path().join("x.bag")),
+            "../../x.bag"
+        );
     }
 }

@@ -115,7 +115,7 @@ pub fn stage_options() -> Value {
 fn run_error(run: &Run) -> impl Fn(ConvertError) -> ReleaseError + '_ {
     move |source| ReleaseError::Run {
         run: run.id().to_string(),
-        source,
+        source: Box::new(source),
     }
 }
 
@@ -164,7 +164,7 @@ fn recording_digests(run: &Run, base: &Path) -> Result<Vec<RecordingDigest>, Rel
 fn run_json(run: &Run, r: &ReleaseRun, base: &Path) -> Result<Vec<u8>, ReleaseError> {
     let err = |e: RunError| ReleaseError::Run {
         run: run.id().to_string(),
-        source: ConvertError::Run(e),
+        source: Box::new(ConvertError::Run(e)),
     };
     let mut cal = load_calibration(run).map_err(|e| err(e.into()))?;
     let section = &run.manifest.calibration;

@@ -158,7 +158,9 @@ impl<W: Write> TarWriter<W> {
         if copied != size {
             return Err(io::Error::new(
                 io::ErrorKind::UnexpectedEof,
-                format!("{name}: {copied} bytes where {size} were expected (changed while archived?)"),
+                format!(
+                    "{name}: {copied} bytes where {size} were expected (changed while archived?)"
+                ),
             ));
         }
         self.pad(size)
@@ -207,12 +209,21 @@ mod tests {
         assert_eq!(h[156], b'5');
         assert_eq!(&h[100..108], b"0000755\0");
         assert_eq!(&h[136..148], b"15310352200\0");
-        assert_eq!(&h[257..265], b"ustar\000");
-        assert!(h[265..329].iter().all(|&b| b == 0), "no user or group names");
+        assert_eq!(&h[257..265], b"ustar\x0000");
+        assert!(
+            h[265..329].iter().all(|&b| b == 0),
+            "no user or group names"
+        );
         let sum: u32 = h
             .iter()
             .enumerate()
-            .map(|(i, &b)| if (148..156).contains(&i) { 32 } else { u32::from(b) })
+            .map(|(i, &b)| {
+                if (148..156).contains(&i) {
+                    32
+                } else {
+                    u32::from(b)
+                }
+            })
             .sum();
         let stored = u32::from_str_radix(std::str::from_utf8(&h[148..154]).expect("ascii"), 8);
         assert_eq!(stored, Ok(sum));
@@ -223,6 +234,9 @@ mod tests {
         let fourth = &out[4 * BLOCK..5 * BLOCK];
         assert_eq!(fourth[156], b'x');
         let records = std::str::from_utf8(&out[5 * BLOCK..5 * BLOCK + 320]).expect("utf8");
-        assert!(records.contains(&format!(" path={very_long}\n")), "{records}");
+        assert!(
+            records.contains(&format!(" path={very_long}\n")),
+            "{records}"
+        );
     }
 }

@@ -100,6 +100,13 @@ fn built(threads: usize) -> &'static Built {
     cell.get_or_init(|| {
         let manifest = release_toml("release.toml", BOTH_RUNS, "");
         let dist = runs().dir.path().join(format!("dist-{threads}"));
+        if threads == 2 {
+            // What a killed build leaves: a staging folder with a partial file. A rerun starts
+            // from a clean one and leaves none behind.
+            let stale = dist.join(format!(".{BAG}.building/run-0000/convert/kitti-raw"));
+            std::fs::create_dir_all(&stale).expect("stale staging");
+            std::fs::write(stale.join("x.png.partial"), b"half").expect("partial");
+        }
         let summary = build_with(&manifest, &dist, threads).expect("release build");
         Built { dist, summary }
     })
@@ -477,6 +484,16 @@ fn split_by_run_gives_one_zstd_bag_per_run_in_a_group() {
         .output()
         .expect("sha256sum");
     assert!(check.status.success());
+    // zstd frames are written by one thread: the archives do not depend on the thread count.
+    let again = runs().dir.path().join("dist-run-1");
+    let s1 = build_with(&manifest, &again, 1).expect("build");
+    for (a, b) in s.parts.iter().zip(&s1.parts) {
+        assert!(
+            std::fs::read(&a.archive).ok() == std::fs::read(&b.archive).ok(),
+            "{} differs between 2 and 1 threads",
+            a.name
+        );
+    }
 }
 
 #[test]
