@@ -256,50 +256,37 @@ fn hostile_archive_entries_are_refused_by_name() {
     }
 }
 
+/// The report has an archive problem whose message contains `wants`.
+fn assert_archive_problem(report: &ReleaseReport, wants: &str, case: &str) {
+    assert!(
+        report
+            .problems
+            .iter()
+            .any(|p| p.check == check::ARCHIVE && p.message.contains(wants)),
+        "{case}: expected an archive problem with {wants:?}, got:\n{}",
+        shown(report)
+    );
+}
+
 #[test]
 fn damaged_tar_streams_are_refused() {
-    let f = fixture();
-    let bytes = fs::read(&f.tar).expect("tar");
+    let bytes = fs::read(&fixture().tar).expect("tar");
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().join(format!("{NAME}.tar"));
-    // Truncated in the middle of an entry's data.
-    fs::write(&out, &bytes[..bytes.len() / 2 + 100]).expect("write");
-    let report = validate(&[&out]);
-    assert!(
-        report
-            .problems
-            .iter()
-            .any(|p| p.check == check::ARCHIVE && p.message.starts_with("truncated")),
-        "{}",
-        shown(&report)
-    );
-    // Trailing garbage after the end-of-archive blocks.
+    let truncated = bytes[..bytes.len() / 2 + 100].to_vec();
     let mut garbage = bytes.clone();
     garbage.extend_from_slice(b"not a tar block");
-    fs::write(&out, &garbage).expect("write");
-    let report = validate(&[&out]);
-    assert!(
-        report
-            .problems
-            .iter()
-            .any(|p| p.check == check::ARCHIVE && p.message.starts_with("trailing garbage")),
-        "{}",
-        shown(&report)
-    );
-    // A header whose size field no longer matches its checksum.
-    let mut bad = bytes.clone();
-    let second = first_file_header(&bad);
-    bad[second + 124] = b'7';
-    fs::write(&out, &bad).expect("write");
-    let report = validate(&[&out]);
-    assert!(
-        report
-            .problems
-            .iter()
-            .any(|p| p.check == check::ARCHIVE && p.message.starts_with("header checksum")),
-        "{}",
-        shown(&report)
-    );
+    let mut bad_header = bytes.clone();
+    // A size field that no longer matches the header's checksum.
+    bad_header[first_file_header(&bytes) + 124] = b'7';
+    for (case, damaged, wants) in [
+        ("truncated mid-entry", truncated, "truncated"),
+        ("trailing garbage", garbage, "trailing garbage"),
+        ("header checksum", bad_header, "header checksum"),
+    ] {
+        fs::write(&out, &damaged).expect("write");
+        assert_archive_problem(&validate(&[&out]), wants, case);
+    }
 }
 
 /// Offset of the first ustar header of a regular file ('0').
@@ -320,15 +307,7 @@ fn zstd_bombs_and_huge_windows_are_refused() {
     ] {
         let out = dir.path().join("bomb.tar.zst");
         py(&["bomb".as_ref(), out.as_os_str(), case.as_ref()]);
-        let report = validate(&[&out]);
-        assert!(
-            report
-                .problems
-                .iter()
-                .any(|p| p.check == check::ARCHIVE && p.message.contains(wants)),
-            "{case}: {}",
-            shown(&report)
-        );
+        assert_archive_problem(&validate(&[&out]), wants, case);
     }
 }
 

@@ -54,3 +54,24 @@ impl NameChecks {
         true
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn duplicates_and_case_twins_are_reported() {
+        let mut p = Problems::new("t");
+        let mut names = NameChecks::default();
+        assert!(names.note("bag/data/A.txt", &mut p));
+        assert!(names.note("bag/data/a.txt", &mut p));
+        assert!(!names.note("bag/data/A.txt", &mut p));
+        let problems = p.into_vec();
+        assert_eq!(problems.len(), 2);
+        assert!(problems[0].message.contains("case"));
+        assert!(problems[1].message.contains("duplicate"));
+        assert!(unsafe_name("bag/../x").is_some());
+        assert!(unsafe_name("/etc/passwd").is_some());
+        assert!(unsafe_name("bag/data/x").is_none());
+    }
+}
