@@ -12,8 +12,9 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// zstd level of `.tar.zst` archives (recorded in release.json); frames are written by one
-/// thread so the bytes never depend on the machine.
-pub const ZSTD_LEVEL: i32 = 10;
+/// thread so the bytes never depend on the machine. The payload is mostly PNG and JPEG: on the
+/// synthetic release level 10 made the archive 1% smaller than level 3 for 3.7x the time.
+pub const ZSTD_LEVEL: i32 = 3;
 
 /// The archive file name of a bag.
 pub fn archive_name(bag: &str, c: Compression) -> String {

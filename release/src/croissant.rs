@@ -62,9 +62,12 @@ fn context() -> Value {
     })
 }
 
+/// A table column: name, Croissant dataType, whether it is an array, description.
+type Column = (String, &'static str, bool, Option<String>);
+
 /// (column, dataType, isArray, description) of every column a JSON Schema of a table lists, in
 /// its `required` order (the Parquet column order).
-fn columns(schema_text: &str) -> Vec<(String, &'static str, bool, Option<String>)> {
+fn columns(schema_text: &str) -> Vec<Column> {
     let Ok(schema) = serde_json::from_str::<Value>(schema_text) else {
         return Vec::new();
     };
@@ -107,30 +110,33 @@ fn columns(schema_text: &str) -> Vec<(String, &'static str, bool, Option<String>
         .collect()
 }
 
-fn fields(
-    record_set: &str,
-    source: Value,
-    cols: &[(String, &'static str, bool, Option<String>)],
-) -> Vec<Value> {
+/// A field of a RecordSet (`source` None: the RecordSet's inline data).
+fn field(record_set: &str, column: &Column, source: Option<&Value>) -> Value {
+    let (name, data_type, array, description) = column;
+    let mut f = Map::new();
+    f.insert("@type".into(), json!("cr:Field"));
+    f.insert("@id".into(), json!(format!("{record_set}/{name}")));
+    f.insert("name".into(), json!(name));
+    if let Some(d) = description {
+        f.insert("description".into(), json!(d));
+    }
+    f.insert("dataType".into(), json!(data_type));
+    if *array {
+        f.insert("isArray".into(), json!(true));
+        f.insert("arrayShape".into(), json!("-1"));
+    }
+    if let Some(source) = source {
+        let mut s = source.clone();
+        s["extract"] = json!({ "column": name });
+        f.insert("source".into(), s);
+    }
+    Value::Object(f)
+}
+
+/// The fields of a table's RecordSet, each extracted from its column of `source`.
+fn fields(record_set: &str, source: Value, cols: &[Column]) -> Vec<Value> {
     cols.iter()
-        .map(|(name, data_type, array, description)| {
-            let mut f = Map::new();
-            f.insert("@type".into(), json!("cr:Field"));
-            f.insert("@id".into(), json!(format!("{record_set}/{name}")));
-            f.insert("name".into(), json!(name));
-            if let Some(d) = description {
-                f.insert("description".into(), json!(d));
-            }
-            f.insert("dataType".into(), json!(data_type));
-            if *array {
-                f.insert("isArray".into(), json!(true));
-                f.insert("arrayShape".into(), json!("-1"));
-            }
-            let mut s = source.clone();
-            s["extract"] = json!({"column": name});
-            f.insert("source".into(), s);
-            Value::Object(f)
-        })
+        .map(|c| field(record_set, c, Some(&source)))
         .collect()
 }
 
@@ -156,7 +162,109 @@ fn file_object(id: &str, format: &str, sha256: &str) -> Value {
     })
 }
 
-fn file_set(id: &str, description: &str, format: &str, includes: &[String]) -> Value {
+/// The FileSets of each layout: (layout, @id, description, encodingFormat, includes).
+type FileSetRow = (
+    Layout,
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [&'static str],
+);
+
+const FILE_SETS: [FileSetRow; 12] = [
+    (
+        Layout::KittiRaw,
+        "kitti-raw-image_00",
+        "KITTI raw image_00: IR, 16-bit PNG, raw counts",
+        "image/png",
+        &["data/kitti-raw/*/*/image_00/data/*.png"],
+    ),
+    (
+        Layout::KittiRaw,
+        "kitti-raw-image_02",
+        "KITTI raw image_02: RGB, 8-bit PNG",
+        "image/png",
+        &["data/kitti-raw/*/*/image_02/data/*.png"],
+    ),
+    (
+        Layout::KittiOdometry,
+        "kitti-odometry-image_0",
+        "KITTI odometry image_0: IR, 16-bit PNG",
+        "image/png",
+        &["data/kitti-odometry/sequences/*/image_0/*.png"],
+    ),
+    (
+        Layout::KittiOdometry,
+        "kitti-odometry-image_2",
+        "KITTI odometry image_2: RGB, 8-bit PNG",
+        "image/png",
+        &["data/kitti-odometry/sequences/*/image_2/*.png"],
+    ),
+    (
+        Layout::Nuscenes,
+        "nuscenes-cam_front",
+        "nuScenes CAM_FRONT (RGB, JPEG), key frames and sweeps",
+        "image/jpeg",
+        &[
+            "data/nuscenes/samples/CAM_FRONT/*.jpg",
+            "data/nuscenes/sweeps/CAM_FRONT/*.jpg",
+        ],
+    ),
+    (
+        Layout::Nuscenes,
+        "nuscenes-cam_front_thermal",
+        "nuScenes CAM_FRONT_THERMAL (IR, 16-bit PNG), key frames and sweeps",
+        "image/png",
+        &[
+            "data/nuscenes/samples/CAM_FRONT_THERMAL/*.png",
+            "data/nuscenes/sweeps/CAM_FRONT_THERMAL/*.png",
+        ],
+    ),
+    (
+        Layout::Pairs,
+        "pairs-tables",
+        "The pairs tables, one Hive partition per run",
+        "application/x-parquet",
+        &["data/pairs/*/part-0.parquet"],
+    ),
+    (
+        Layout::Pairs,
+        "pairs-ir",
+        "Pairs: the IR image as recorded (16-bit PNG)",
+        "image/png",
+        &["data/pairs/*/ir/*.png"],
+    ),
+    (
+        Layout::Pairs,
+        "pairs-ir8",
+        "Pairs: the 8-bit IR rendering (PNG)",
+        "image/png",
+        &["data/pairs/*/ir8/*.png"],
+    ),
+    (
+        Layout::Pairs,
+        "pairs-rgb",
+        "Pairs: RGB warped into the IR camera (RGBA PNG)",
+        "image/png",
+        &["data/pairs/*/rgb/*.png"],
+    ),
+    (
+        Layout::Labels,
+        "labels-tables",
+        "The labels tables, one Hive partition per run",
+        "application/x-parquet",
+        &["data/labels/*/part-0.parquet"],
+    ),
+    (
+        Layout::Labels,
+        "labels-images",
+        "The camera frames the labels' patches are in (PNG)",
+        "image/png",
+        &["data/labels/*/images/*/*.png"],
+    ),
+];
+
+fn file_set(id: &str, description: &str, format: &str, includes: &[&str]) -> Value {
     json!({
         "@type": "cr:FileSet",
         "@id": id,
@@ -195,97 +303,10 @@ pub fn croissant(
         distribution.push(file_object(n, format, &h.digests.sha256));
     }
     let has = |l: Layout| layouts.contains(&l);
-    let mut sets: Vec<(&str, &str, &str, Vec<String>)> = Vec::new();
-    if has(Layout::KittiRaw) {
-        sets.push((
-            "kitti-raw-image_00",
-            "KITTI raw image_00: IR, 16-bit PNG, raw counts",
-            "image/png",
-            vec!["data/kitti-raw/*/*/image_00/data/*.png".into()],
-        ));
-        sets.push((
-            "kitti-raw-image_02",
-            "KITTI raw image_02: RGB, 8-bit PNG",
-            "image/png",
-            vec!["data/kitti-raw/*/*/image_02/data/*.png".into()],
-        ));
-    }
-    if has(Layout::KittiOdometry) {
-        sets.push((
-            "kitti-odometry-image_0",
-            "KITTI odometry image_0: IR, 16-bit PNG",
-            "image/png",
-            vec!["data/kitti-odometry/sequences/*/image_0/*.png".into()],
-        ));
-        sets.push((
-            "kitti-odometry-image_2",
-            "KITTI odometry image_2: RGB, 8-bit PNG",
-            "image/png",
-            vec!["data/kitti-odometry/sequences/*/image_2/*.png".into()],
-        ));
-    }
-    if has(Layout::Nuscenes) {
-        sets.push((
-            "nuscenes-cam_front",
-            "nuScenes CAM_FRONT (RGB, JPEG), key frames and sweeps",
-            "image/jpeg",
-            vec![
-                "data/nuscenes/samples/CAM_FRONT/*.jpg".into(),
-                "data/nuscenes/sweeps/CAM_FRONT/*.jpg".into(),
-            ],
-        ));
-        sets.push((
-            "nuscenes-cam_front_thermal",
-            "nuScenes CAM_FRONT_THERMAL (IR, 16-bit PNG), key frames and sweeps",
-            "image/png",
-            vec![
-                "data/nuscenes/samples/CAM_FRONT_THERMAL/*.png".into(),
-                "data/nuscenes/sweeps/CAM_FRONT_THERMAL/*.png".into(),
-            ],
-        ));
-    }
-    if has(Layout::Pairs) {
-        sets.push((
-            "pairs-tables",
-            "The pairs tables, one Hive partition per run",
-            "application/x-parquet",
-            vec!["data/pairs/*/part-0.parquet".into()],
-        ));
-        sets.push((
-            "pairs-ir",
-            "Pairs: the IR image as recorded (16-bit PNG)",
-            "image/png",
-            vec!["data/pairs/*/ir/*.png".into()],
-        ));
-        sets.push((
-            "pairs-ir8",
-            "Pairs: the 8-bit IR rendering (PNG)",
-            "image/png",
-            vec!["data/pairs/*/ir8/*.png".into()],
-        ));
-        sets.push((
-            "pairs-rgb",
-            "Pairs: RGB warped into the IR camera (RGBA PNG)",
-            "image/png",
-            vec!["data/pairs/*/rgb/*.png".into()],
-        ));
-    }
-    if has(Layout::Labels) {
-        sets.push((
-            "labels-tables",
-            "The labels tables, one Hive partition per run",
-            "application/x-parquet",
-            vec!["data/labels/*/part-0.parquet".into()],
-        ));
-        sets.push((
-            "labels-images",
-            "The camera frames the labels' patches are in (PNG)",
-            "image/png",
-            vec!["data/labels/*/images/*/*.png".into()],
-        ));
-    }
-    for (id, d, f, inc) in &sets {
-        distribution.push(file_set(id, d, f, inc));
+    for (layout, id, description, format, includes) in FILE_SETS {
+        if has(layout) {
+            distribution.push(file_set(id, description, format, includes));
+        }
     }
     let mut record_sets = Vec::new();
     if has(Layout::Labels) {
@@ -306,27 +327,14 @@ pub fn croissant(
             "field": fields("pairs", json!({"fileSet": {"@id": "pairs-tables"}}), &columns(PAIRS_SCHEMA)),
         }));
     }
-    let mut meta_cols = vec![(
+    let mut meta_cols: Vec<Column> = vec![(
         "run_id".to_string(),
         "sc:Text",
         false,
         Some("The run identifier.".to_string()),
     )];
     meta_cols.extend(columns(METADATA_SCHEMA));
-    let run_fields: Vec<Value> = meta_cols
-        .iter()
-        .map(|(name, data_type, _, description)| {
-            let mut f = Map::new();
-            f.insert("@type".into(), json!("cr:Field"));
-            f.insert("@id".into(), json!(format!("runs/{name}")));
-            f.insert("name".into(), json!(name));
-            if let Some(d) = description {
-                f.insert("description".into(), json!(d));
-            }
-            f.insert("dataType".into(), json!(data_type));
-            Value::Object(f)
-        })
-        .collect();
+    let run_fields: Vec<Value> = meta_cols.iter().map(|c| field("runs", c, None)).collect();
     let run_rows: Vec<Value> = runs
         .iter()
         .map(|r| {

@@ -142,6 +142,21 @@ fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     out
 }
 
+/// `sha256sum -c SHA256SUMS` passes in `dist`.
+fn assert_sha256sums(dist: &Path) {
+    let check = Command::new("sha256sum")
+        .arg("-c")
+        .arg("SHA256SUMS")
+        .current_dir(dist)
+        .output()
+        .expect("sha256sum");
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stdout)
+    );
+}
+
 fn venv_tool(name: &str) -> PathBuf {
     python().parent().expect("venv bin").join(name)
 }
@@ -274,17 +289,7 @@ fn the_tar_extracted_with_the_data_filter_is_a_valid_bag_with_fixed_metadata() {
         );
     }
     // SHA256SUMS in `sha256sum -c` format.
-    let check = Command::new("sha256sum")
-        .arg("-c")
-        .arg("SHA256SUMS")
-        .current_dir(&b.dist)
-        .output()
-        .expect("sha256sum");
-    assert!(
-        check.status.success(),
-        "{}",
-        String::from_utf8_lossy(&check.stdout)
-    );
+    assert_sha256sums(&b.dist);
     // bdbag validates the archived bag too.
     let bd = Command::new(venv_tool("bdbag"))
         .args(["--validate", "full"])
@@ -477,13 +482,7 @@ fn split_by_run_gives_one_zstd_bag_per_run_in_a_group() {
         .expect("json");
         assert_eq!(scenes.as_array().map(Vec::len), Some(1));
     }
-    let check = Command::new("sha256sum")
-        .arg("-c")
-        .arg("SHA256SUMS")
-        .current_dir(&dist)
-        .output()
-        .expect("sha256sum");
-    assert!(check.status.success());
+    assert_sha256sums(&dist);
     // zstd frames are written by one thread: the archives do not depend on the thread count.
     let again = runs().dir.path().join("dist-run-1");
     let s1 = build_with(&manifest, &again, 1).expect("build");

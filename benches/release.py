@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""Release build benchmark: `irispath release build` of two runs against converting them one
+after another with the existing commands (`convert --to kitti-raw --to kitti-odometry --to
+nuscenes`, `pairs`, `labels` per run), results as ratios in BENCHMARKS.md.
+
+    python3 benches/release.py [--seconds S] [--rgb-size WxH] [--repeat N] [--bin PATH] [--keep DIR]
+
+Inputs: two synthetic runs (`irispath synth`, a day and a night run, ROS1 uncompressed). The
+sequential side writes the same layouts (drive/sequence numbered like the release) but no bag:
+the release side additionally merges, hashes every payload file twice (SHA-256 and SHA-512),
+writes the tag files and the tar, and digests the input recordings. Wall times, page cache warm,
+best of --repeat.
+"""
+import argparse
+import os
+import pathlib
+import shutil
+import subprocess
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+RELEASE_TOML = '''runs = ["runs/day/run.run.toml", "runs/night/run.run.toml"]
+[release]
+name = "bench"
+version = "1.0.0"
+description = "benchmark release"
+license = "CC-BY-4.0"
+url = "https://example.org/bench"
+creators = [{{ name = "bench", affiliation = "bench" }}]
+date_published = 2026-12-16
+[archive]
+compression = "{compression}"
+'''
+
+
+def run(cmd, **kw):
+    subprocess.run([str(c) for c in cmd], check=True, stdout=subprocess.DEVNULL, **kw)
+
+
+def timed(fn, repeat):
+    best = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        dt = time.perf_counter() - t0
+        best = dt if best is None else min(best, dt)
+    return best
+
+
+def du(path):
+    return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file())
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--seconds', type=float, default=4.0)
+    ap.add_argument('--rgb-size', default='1024x768')
+    ap.add_argument('--repeat', type=int, default=1)
+    ap.add_argument('--bin', default=str(ROOT / 'target' / 'release' / 'irispath'))
+    ap.add_argument('--keep', help='work folder to keep (default: a temporary one)')
+    a = ap.parse_args()
+    work = pathlib.Path(a.keep) if a.keep else pathlib.Path(tempfile.mkdtemp(prefix='irispath-release-bench-'))
+    work.mkdir(parents=True, exist_ok=True)
+    b = a.bin
+    manifests = []
+    for name, night in [('day', False), ('night', True)]:
+        d = work / 'runs' / name
+        d.mkdir(parents=True, exist_ok=True)
+        bag = d / 'run.bag'
+        if not bag.exists():
+            cmd = [b, 'synth', bag, '--format', 'ros1', '--seconds', a.seconds, '--rgb-size', a.rgb_size]
+            run(cmd + (['--night'] if night else []))
+        manifests.append(d / 'run.run.toml')
+    inputs = sum(os.path.getsize(m.parent / 'run.bag') for m in manifests)
+    for c in ['none', 'zstd']:
+        (work / f'release-{c}.toml').write_text(RELEASE_TOML.format(compression=c))
+
+    def sequential():
+        out = work / 'sequential'
+        shutil.rmtree(out, ignore_errors=True)
+        for i, m in enumerate(manifests):
+            o = out / m.parent.name
+            run([b, 'convert', m, '--to', 'kitti-raw', '--to', 'kitti-odometry', '--to', 'nuscenes', '-o', o,
+                 '--drive', i + 1, '--sequence', i])
+            run([b, 'pairs', m, '-o', o / 'pairs'])
+            run([b, 'labels', m, '-o', o / 'labels' / 'labels.parquet'])
+
+    def release(compression, threads=None):
+        def go():
+            out = work / f'dist-{compression}-{threads}'
+            shutil.rmtree(out, ignore_errors=True)
+            t = ['--threads', threads] if threads else []
+            run([b, *t, 'release', 'build', work / f'release-{compression}.toml', '-o', out])
+        return go
+
+    seq = timed(sequential, a.repeat)
+    rel = timed(release('none'), a.repeat)
+    rel1 = timed(release('none', 1), a.repeat)
+    zst = timed(release('zstd'), a.repeat)
+    payload = du(work / 'dist-none-None' / 'bench-1.0.0' / 'data')
+    tar = os.path.getsize(work / 'dist-none-None' / 'bench-1.0.0.tar')
+    zsize = os.path.getsize(work / 'dist-zstd-None' / 'bench-1.0.0.tar.zst')
+    print(f'inputs: 2 runs, {inputs / 1e6:.1f} MB of recordings; payload {payload / 1e6:.1f} MB, tar {tar / 1e6:.1f} MB, '
+          f'tar.zst {zsize / 1e6:.1f} MB ({zsize / tar:.3f} of the tar)')
+    print(f'convert + pairs + labels, one run after another: {seq:.2f} s')
+    print(f'release build (all cores, tar):                  {rel:.2f} s  -> {seq / rel:.2f}x the sequential commands\' speed')
+    print(f'release build --threads 1 (tar):                 {rel1:.2f} s  -> {rel1 / rel:.2f}x speedup from the second core')
+    print(f'release build (all cores, tar.zst):              {zst:.2f} s  -> {seq / zst:.2f}x')
+    if not a.keep:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == '__main__':
+    main()
