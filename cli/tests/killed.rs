@@ -604,13 +604,17 @@ fn mount_tmpfs(dir: &Path, options: &str) -> Option<Mounted> {
     None
 }
 
-/// A failure as the brief wants it: exit code 1, no panic, the OS reason and a path of the
+/// A failure as it must be: exit code 1, no panic, the OS reason (once) and a path of the
 /// output named.
 fn assert_fails_naming_a_path(cmd: Cmd, f: &Finished, out: &Path, reason: &str, reference: &Tree) {
     let err = &f.stderr;
     assert_eq!(f.status.code(), Some(1), "{cmd:?}: {err}");
     assert!(!err.contains("panicked"), "{cmd:?} panicked: {err}");
-    assert!(err.contains(reason), "{cmd:?}: no `{reason}` in: {err}");
+    assert_eq!(
+        err.matches(reason).count(),
+        1,
+        "{cmd:?}: `{reason}` once in: {err}"
+    );
     let named = reference
         .keys()
         .any(|k| err.contains(&out.join(k).display().to_string()));
