@@ -2,7 +2,7 @@
 `sha256sum` of the same bytes (one core) and `bagit.py --validate --processes 2` of the bag.
 
     cargo build --release -p irispath-cli
-    target/peers/venv/bin/python benches/validate_release.py [--gb 2] [--keep DIR]
+    target/peers/venv/bin/python benches/validate_release.py [--gb 2] [--keep DIR] [--bin PATH]
 
 The bag (random payload files, bagit-python with sha256 + sha512, a minimal croissant.json) is
 made once in DIR and tarred with Python's tarfile (pax). Page cache warm for every side (each
@@ -89,11 +89,22 @@ def best(cmd, runs=3, ok=(0,)):
     return min(times)
 
 
+def peak_rss_kb(cmd):
+    """Peak resident memory of one run of cmd (ru_maxrss of a fresh child Python)."""
+    code = (
+        "import resource, subprocess, sys; subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL);"
+        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+    )
+    out = subprocess.run([sys.executable, "-c", code, *cmd], capture_output=True, text=True)
+    return int(out.stdout.strip() or 0)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--gb", type=float, default=2.0)
     ap.add_argument("--keep", default=None)
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--bin", default=IRISPATH, help="the irispath binary (default: the release build)")
     a = ap.parse_args()
     dir = a.keep or tempfile.mkdtemp(prefix="validate-release-bench-")
     os.makedirs(dir, exist_ok=True)
@@ -105,8 +116,9 @@ def main():
     bagit_py = os.path.join(os.path.dirname(sys.executable), "bagit.py")
     # Warm the page cache.
     subprocess.run(["cat", tar], stdout=subprocess.DEVNULL)
-    ours = best([IRISPATH, "validate", "release", tar], a.runs)
-    ours_fast = best([IRISPATH, "validate", "release", "--fast", tar], a.runs)
+    ours = best([a.bin, "validate", "release", tar], a.runs)
+    ours_fast = best([a.bin, "validate", "release", "--fast", tar], a.runs)
+    rss_kb = peak_rss_kb([a.bin, "validate", "release", tar])
     sha = best(["taskset", "-c", "0", "sha256sum", tar], a.runs)
     peer = best([sys.executable, bagit_py, "--validate", "--processes", "2", bag], a.runs)
     mb = size / 1e6
@@ -117,6 +129,7 @@ def main():
         "validate_release_s": round(ours, 3),
         "validate_release_MBps": round(mb / ours, 1),
         "validate_release_fast_s": round(ours_fast, 3),
+        "validate_release_peak_rss_MB": round(rss_kb / 1024, 1),
         "sha256sum_1core_s": round(sha, 3),
         "sha256sum_1core_MBps": round(mb / sha, 1),
         "bagit_py_processes2_s": round(peer, 3),

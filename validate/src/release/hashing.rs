@@ -1,6 +1,7 @@
 //! sha256 and sha512 of every payload byte, both from one read of the bytes: across files in
 //! parallel (rayon) for a folder, and for a stream by hashing workers that the reading thread
-//! feeds with shared chunks (each file's two digests go to the least loaded workers).
+//! feeds with shared chunks (a file's sha512 to the least loaded worker, its sha256 to the least
+//! loaded of the others, so the two run side by side).
 
 use std::collections::HashMap;
 use std::io::{self, Read};
@@ -13,7 +14,7 @@ use sha2::{Digest, Sha256, Sha512};
 /// Bytes read and handed to the hashers at a time.
 pub const CHUNK_BYTES: usize = 1 << 20;
 /// Chunks queued per worker before the reader waits.
-const QUEUE_CHUNKS: usize = 8;
+const QUEUE_CHUNKS: usize = 16;
 /// sha512 costs about this many times sha256 per byte where the CPU has SHA-NI.
 const SHA512_WEIGHT: u64 = 2;
 
@@ -180,17 +181,21 @@ impl StreamHasher {
     /// Begins an entry of `size` bytes; returns its number.
     pub fn start(&mut self, size: u64) -> usize {
         let id = self.assigned.len();
-        let pick = |workers: &mut Vec<Worker>, cost: u64| {
+        // The slower digest to the least loaded worker, the other to the least loaded of the
+        // rest: a file's two digests run side by side, never one after the other.
+        let pick = |workers: &mut Vec<Worker>, cost: u64, not: Option<usize>| {
             let (index, worker) = workers
                 .iter_mut()
                 .enumerate()
+                .filter(|(i, _)| Some(*i) != not)
                 .min_by_key(|(_, w)| w.load)
-                .expect("at least one worker");
+                .expect("at least two workers, or one and no exclusion");
             worker.load += cost;
             index
         };
-        let a = pick(&mut self.workers, size.max(1));
-        let b = pick(&mut self.workers, size.max(1) * SHA512_WEIGHT);
+        let b = pick(&mut self.workers, size.max(1) * SHA512_WEIGHT, None);
+        let other = (self.workers.len() > 1).then_some(b);
+        let a = pick(&mut self.workers, size.max(1), other);
         self.assigned.push((a, b));
         self.send(a, Job::Start(id, Algorithm::Sha256));
         self.send(b, Job::Start(id, Algorithm::Sha512));
