@@ -7,6 +7,8 @@ pub mod codec;
 pub mod compression;
 pub mod container;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod inspect;
 pub mod mcapfile;
 pub mod msgdef;

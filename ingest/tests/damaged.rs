@@ -4,15 +4,16 @@
 
 mod common;
 
-use common::schema;
+use common::{image_msg, schema, string_msg};
 use irispath_ingest::bag1::{Bag1Compression, Bag1Writer};
-use irispath_ingest::codec::{encode, Encoding, PrimSlice, Value};
+use irispath_ingest::codec::{decode, encode, Encoding};
 use irispath_ingest::inspect::inspect;
 use irispath_ingest::mcapfile::{McapCompression, McapWriter};
-use irispath_ingest::msgdef::{Dialect, TypeName};
+use irispath_ingest::msgdef::{
+    parse_definition, DefinitionFormat, Dialect, Registry, Schema, TypeName,
+};
 use irispath_ingest::{OpenOptions, Recording};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -42,41 +43,6 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-fn string_msg(i: usize) -> Value<'static> {
-    Value::Struct(vec![Value::String(Cow::Owned(format!(
-        "message number {i} with some padding text"
-    )))])
-}
-
-fn image_msg(i: u32, d: Dialect) -> Value<'static> {
-    let header = match d {
-        Dialect::Ros1 => Value::Struct(vec![
-            Value::U32(i),
-            Value::Time {
-                sec: 100 + i,
-                nsec: 0,
-            },
-            Value::String("cam".into()),
-        ]),
-        Dialect::Ros2 => Value::Struct(vec![
-            Value::Struct(vec![Value::I32(100 + i as i32), Value::U32(0)]),
-            Value::String("cam".into()),
-        ]),
-    };
-    let pixels: Vec<u8> = (0..32 * 24 * 3)
-        .map(|p| ((p as u32 * 7 + i) % 251) as u8)
-        .collect();
-    Value::Struct(vec![
-        header,
-        Value::U32(24),
-        Value::U32(32),
-        Value::String("rgb8".into()),
-        Value::U8(0),
-        Value::U32(96),
-        Value::Prims(PrimSlice::from_u8_vec(pixels)),
-    ])
-}
-
 const MESSAGES: usize = 120;
 /// libbz2's decoder state for 900 kB blocks (4 bytes per block byte).
 const BZ2_WORKING_MEMORY: usize = 3_600_000;
@@ -102,7 +68,12 @@ fn ros1_bag(dir: &Path, compression: Bag1Compression) -> PathBuf {
         w.write(
             m,
             t + 1,
-            &encode(&img, &image_msg(i as u32, Dialect::Ros1), Encoding::Ros1).expect("enc"),
+            &encode(
+                &img,
+                &image_msg(i as u32, Dialect::Ros1, 32, 24),
+                Encoding::Ros1,
+            )
+            .expect("enc"),
         )
         .expect("write");
     }
@@ -132,7 +103,12 @@ fn mcap_file(dir: &Path) -> PathBuf {
         w.write(
             m,
             t + 1,
-            &encode(&img, &image_msg(i as u32, Dialect::Ros2), Encoding::Cdr).expect("enc"),
+            &encode(
+                &img,
+                &image_msg(i as u32, Dialect::Ros2, 32, 24),
+                Encoding::Cdr,
+            )
+            .expect("enc"),
         )
         .expect("write");
     }
@@ -492,5 +468,136 @@ fn mcap_summary_and_data_section_crcs_are_checked() {
             .any(|e| e.contains("data section CRC")),
         "{:?}",
         report.files[0].integrity_errors
+    );
+}
+
+/// The first top-level record with this opcode in an MCAP file: its offset.
+fn mcap_record(bytes: &[u8], opcode: u8) -> usize {
+    let mut at = 8;
+    while bytes[at] != opcode {
+        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().expect("8")) as usize;
+    }
+    at
+}
+
+/// Fuzzing (target mcap) found 16 inputs that made the reader allocate up to 4 GiB: the mcap
+/// crate reserves a string's claimed length before reading it. The crash inputs are kept in
+/// fuzz/corpus/mcap, the smallest also in tests/damaged/.
+#[test]
+fn mcap_absurd_string_length_in_a_record_is_refused_before_allocating() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().expect("tmp");
+    let valid = mcap_file(dir.path());
+    let len = std::fs::metadata(&valid).expect("meta").len() as usize;
+    let bytes = std::fs::read(&valid).expect("read");
+    // A chunk body: three u64 and a u32, then the compression string's length.
+    let chunk = mcap_record(&bytes, 0x06);
+    let bad = damaged(&valid, "absurd-string.mcap", |b| {
+        b[chunk + 9 + 28..chunk + 9 + 32].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes())
+    });
+    let e = bounded(len, || {
+        assert_err(
+            verify(&bad, false),
+            &[
+                "absurd-string.mcap",
+                &format!("byte {chunk}: expected a chunk record header"),
+                "found a length of 4294967280",
+            ],
+        )
+    });
+    assert!(
+        e.contains("a string of at most") && e.contains("at byte 28 of the record (op 0x06)"),
+        "{e}"
+    );
+    // A channel's topic (after its id and schema id).
+    let channel = mcap_record(&bytes, 0x04);
+    let bad = damaged(&valid, "absurd-topic.mcap", |b| {
+        b[channel + 9 + 4..channel + 9 + 8].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes())
+    });
+    bounded(len, || {
+        assert_err(
+            verify(&bad, false),
+            &[
+                "absurd-topic.mcap",
+                &format!("byte {channel}: expected a valid channel record"),
+                "at byte 4 of the record (op 0x04), found a length of 4294967280",
+            ],
+        )
+    });
+    // The stored crash input: the library string of its header record.
+    let input =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/damaged/mcap-oom-header-string.mcap");
+    // Its header record claims a library string of 4 GiB: skipped (the header is optional),
+    // the walk goes on to the damage after it.
+    bounded(64 << 20, || {
+        assert_err(
+            verify(&input, false),
+            &[
+                "mcap-oom-header-string.mcap",
+                "byte 923: expected a record (op 0x65) of 3611951168431746915 bytes, 1033 left",
+            ],
+        )
+    });
+}
+
+fn compiled(root: &str, text: &str, d: Dialect) -> Schema {
+    let root = TypeName::parse(root).expect("name");
+    let defs = parse_definition(&root, text, DefinitionFormat::Msg, d).expect("parses");
+    Schema::compile(&root, &defs, &Registry::bundled(), d).expect("compiles")
+}
+
+/// Found by review while writing the fuzz targets, confirmed with the msg target (overflow
+/// panic in `ros1_fixed`): fixed arrays whose total size does not fit in 64 bits.
+#[test]
+fn fixed_array_sizes_beyond_the_address_space_are_no_fixed_size() {
+    let text = "B[4294967295] b\n================\nMSG: fuzz/B\nuint64[4294967295] a\n";
+    let s = compiled("fuzz/Root", text, Dialect::Ros1);
+    assert_eq!(s.root().ros1_fixed_size, None);
+    let e = decode(&s, &[], Encoding::Ros1).expect_err("no such payload");
+    assert_eq!(
+        e.to_string(),
+        "field b: at payload byte 0: expected an array of at most 0 elements here, found a length of 4294967295"
+    );
+    let s = compiled("fuzz/msg/Root", text, Dialect::Ros2);
+    assert_eq!(s.root().cdr_strides, [None; 8]);
+}
+
+/// Found by review, confirmed with the cdr_decode target (a timeout): the CDR layout of a
+/// fixed array of structs was simulated element by element, 10^10 steps here.
+#[test]
+fn nested_fixed_arrays_of_structs_are_laid_out_without_walking_every_element() {
+    let text = "B[100000] b\n================\nMSG: fuzz/B\nC[100000] c\n================\nMSG: fuzz/C\nuint8 x\n";
+    let started = std::time::Instant::now();
+    let s = compiled("fuzz/msg/Root", text, Dialect::Ros2);
+    assert!(started.elapsed().as_secs() < 5, "{:?}", started.elapsed());
+    assert_eq!(s.types[1].cdr_strides, [Some(100_000); 8]);
+    // Padding that depends on the phase: {uint8, float64} is 16 bytes at phase 0.
+    let text = "D[1001] d\n================\nMSG: fuzz/D\nA[3] x\n================\nMSG: fuzz/A\nuint8 a\nfloat64 b\n";
+    let s = compiled("fuzz/msg/Root", text, Dialect::Ros2);
+    let d = s.types.iter().find(|t| t.name.short() == "D").expect("D");
+    assert_eq!(d.cdr_strides[0], Some(48));
+    assert_eq!(s.root().cdr_strides[0], Some(48 * 1001));
+}
+
+/// Found by review, confirmed with the ros1_decode target (timeouts): nested fixed arrays of
+/// an empty type made 10^12 elements from no bytes; all such elements of one message now
+/// count against one bound.
+#[test]
+fn nested_arrays_of_empty_types_are_bounded_in_total() {
+    let text = "B[1000000] b\n================\nMSG: fuzz/B\nC[1000000] c\n================\nMSG: fuzz/C\n";
+    let s = compiled("fuzz/Root", text, Dialect::Ros1);
+    let e = decode(&s, &[], Encoding::Ros1).expect_err("too many");
+    assert_eq!(
+        e.to_string(),
+        "field b[0].c: at payload byte 0: expected at most 1048576 elements of empty types in one message, found an array of 1000000 after 1000000"
+    );
+    // Inside an element that takes bytes: such a type is not packed, so the bound holds.
+    let text = "B[1000] b\n================\nMSG: fuzz/B\nuint8 x\nC[1000000] c\n================\nMSG: fuzz/C\n";
+    let s = compiled("fuzz/Root", text, Dialect::Ros1);
+    assert_eq!(s.root().ros1_fixed_size, None);
+    let e = decode(&s, &[0; 1000], Encoding::Ros1).expect_err("too many");
+    assert_eq!(
+        e.to_string(),
+        "field b[1].c: at payload byte 2: expected at most 1048576 elements of empty types in one message, found an array of 1000000 after 1000000"
     );
 }

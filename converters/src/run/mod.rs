@@ -3,6 +3,8 @@
 
 mod calibration;
 mod check;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod manifest;
 pub mod metadata;
 mod roles;

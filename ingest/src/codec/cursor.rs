@@ -20,6 +20,8 @@ pub struct Cursor<'a> {
     /// header (shift = 8 - 4 keeps `pos + shift` a multiple of 8 at the origin).
     shift: usize,
     wire: Wire,
+    /// Array elements read so far that take no bytes (see [`Cursor::spend_empty`]).
+    empty_spent: usize,
 }
 
 macro_rules! read_num {
@@ -49,6 +51,7 @@ impl<'a> Cursor<'a> {
             pos,
             shift,
             wire,
+            empty_spent: 0,
         }
     }
 
@@ -107,6 +110,14 @@ impl<'a> Cursor<'a> {
             }
         }
         Ok(())
+    }
+
+    /// Counts `n` more array elements that take no bytes (arrays of empty types) and returns
+    /// the total so far: the caller bounds it, so nested arrays of them cannot multiply into a
+    /// decode without end.
+    pub fn spend_empty(&mut self, n: usize) -> usize {
+        self.empty_spent = self.empty_spent.saturating_add(n);
+        self.empty_spent
     }
 
     /// Takes `n` raw bytes.

@@ -46,7 +46,8 @@ impl DecodeError {
     }
 }
 
-/// Arrays of zero-size elements are capped so a corrupt length cannot spin for ever.
+/// Arrays of zero-size elements are capped (all of them in one message together) so a corrupt
+/// length or a definition nesting fixed arrays of empty types cannot spin for ever.
 const MAX_EMPTY_ELEMENTS: usize = 1 << 20;
 
 /// Decodes a whole payload. CDR payloads start with their encapsulation header.
@@ -220,8 +221,20 @@ fn decode_array<'a>(
         Elem::String(_) | Elem::WString(_) => 4,
         Elem::Struct(i) => schema.types[i].min_size,
     };
+    if min == 0 {
+        let spent = c.spend_empty(count);
+        if spent > MAX_EMPTY_ELEMENTS {
+            return Err(DecodeError::at(
+                at,
+                format!(
+                    "at most {MAX_EMPTY_ELEMENTS} elements of empty types in one message, found an array of {count} after {}",
+                    spent - count.min(spent)
+                ),
+            ));
+        }
+    }
     let too_long = if min == 0 {
-        count > MAX_EMPTY_ELEMENTS
+        false
     } else {
         count
             .checked_mul(min)

@@ -72,6 +72,84 @@ fn frame(buf: &[u8], at: usize) -> std::result::Result<(u8, usize, usize), Strin
     Ok((opcode, start, start + len as usize))
 }
 
+/// One field of a record body, for [`check_lengths`].
+#[derive(Clone, Copy)]
+enum Field {
+    Fixed(usize),
+    /// A u32 byte length and that many bytes.
+    Str,
+    /// A u32 byte length, then string pairs.
+    Map,
+}
+
+/// Checks that every length-prefixed string of a record body fits in the body. The `mcap`
+/// crate reserves a string's claimed length before reading it, so a corrupt length would
+/// allocate up to 4 GiB; here the claim is refused first, naming where it is.
+fn check_lengths(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
+    use Field::{Fixed, Map, Str};
+    let layout: &[Field] = match opcode {
+        op::HEADER => &[Str, Str],
+        op::SCHEMA => &[Fixed(2), Str, Str],
+        op::CHANNEL => &[Fixed(2), Fixed(2), Str, Str, Map],
+        op::CHUNK => &[Fixed(8), Fixed(8), Fixed(8), Fixed(4), Str],
+        _ => return Ok(()),
+    };
+    let u32_at = |p: usize| -> Option<usize> {
+        let b = body.get(p..p.checked_add(4)?)?;
+        Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    // A string at `p`: its end, None when the body ends first (the parser reports that).
+    let string = |p: usize| -> std::result::Result<Option<usize>, String> {
+        let Some(len) = u32_at(p) else {
+            return Ok(None);
+        };
+        let left = body.len() - (p + 4);
+        if len > left {
+            return Err(format!(
+                "a string of at most {left} bytes at byte {p} of the record (op {opcode:#04x}), found a length of {len}"
+            ));
+        }
+        Ok(Some(p + 4 + len))
+    };
+    let mut p = 0usize;
+    for f in layout {
+        p = match *f {
+            Fixed(n) => p + n,
+            Str => match string(p)? {
+                Some(e) => e,
+                None => return Ok(()),
+            },
+            Map => {
+                let Some(len) = u32_at(p) else {
+                    return Ok(());
+                };
+                let start = p + 4;
+                let mut q = start;
+                while q - start < len {
+                    let Some(key_end) = string(q)? else {
+                        return Ok(());
+                    };
+                    let Some(value_end) = string(key_end)? else {
+                        return Ok(());
+                    };
+                    q = value_end;
+                }
+                q
+            }
+        };
+        if p > body.len() {
+            return Ok(());
+        }
+    }
+    Ok(())
+}
+
+/// `mcap::read::parse_record` after [`check_lengths`]; the error as text.
+fn parse_record(opcode: u8, body: &[u8]) -> std::result::Result<Record<'_>, String> {
+    check_lengths(opcode, body)?;
+    mcap::read::parse_record(opcode, body).map_err(|e| e.to_string())
+}
+
 /// Parses a message record body: (channel id, log time, data range relative to body start).
 fn message_header(body: &[u8]) -> Option<(u16, u64)> {
     if body.len() < MESSAGE_HEADER_LEN {
@@ -143,7 +221,7 @@ impl McapReader {
             let body = &buf[start..end];
             match opcode {
                 op::HEADER => {
-                    if let Ok(Record::Header(h)) = mcap::read::parse_record(opcode, body) {
+                    if let Ok(Record::Header(h)) = parse_record(opcode, body) {
                         r.profile = h.profile;
                     }
                 }
@@ -157,9 +235,12 @@ impl McapReader {
                     top_level.push((at, ch, t));
                 }
                 op::CHUNK => {
-                    let header = match mcap::read::parse_record(opcode, body) {
+                    let header = match parse_record(opcode, body) {
                         Ok(Record::Chunk { header, .. }) => header,
-                        Ok(_) | Err(_) => return Err(r.corrupt(at as u64, "a chunk record header")),
+                        Ok(_) => return Err(r.corrupt(at as u64, "a chunk record header")),
+                        Err(e) => {
+                            return Err(r.corrupt(at as u64, format!("a chunk record header ({e})")))
+                        }
                     };
                     r.codecs.insert(if header.compression.is_empty() {
                         "none".into()
@@ -178,7 +259,7 @@ impl McapReader {
                 op::MESSAGE_INDEX => {
                     // Follows its chunk: names a channel with records in it, and how many.
                     if let (Some(u), Ok(Record::MessageIndex(mi))) =
-                        (r.units.last_mut(), mcap::read::parse_record(opcode, body))
+                        (r.units.last_mut(), parse_record(opcode, body))
                     {
                         u.connections
                             .push((u32::from(mi.channel_id), mi.records.len() as u64));
@@ -186,12 +267,12 @@ impl McapReader {
                     }
                 }
                 op::DATA_END => {
-                    if let Ok(Record::DataEnd(d)) = mcap::read::parse_record(opcode, body) {
+                    if let Ok(Record::DataEnd(d)) = parse_record(opcode, body) {
                         r.data_end = Some((at, d.data_section_crc));
                     }
                 }
                 op::FOOTER => {
-                    if let Ok(Record::Footer(f)) = mcap::read::parse_record(opcode, body) {
+                    if let Ok(Record::Footer(f)) = parse_record(opcode, body) {
                         r.footer = Some((at, f.summary_start, f.summary_crc));
                     }
                     closed = buf[end..].starts_with(MAGIC);
@@ -271,7 +352,7 @@ impl McapReader {
         schemas: &mut BTreeMap<u16, Schema>,
         channels: &mut BTreeMap<u16, mcap::records::Channel>,
     ) -> Result<()> {
-        match mcap::read::parse_record(opcode, body) {
+        match parse_record(opcode, body) {
             Ok(Record::Schema { header, data }) => {
                 schemas.entry(header.id).or_insert(Schema {
                     name: header.name,
@@ -377,7 +458,7 @@ impl McapReader {
         let buf: &[u8] = &self.map;
         let (_, start, end) =
             frame(buf, offset).map_err(|w| self.chunk_corrupt(offset as u64, w))?;
-        let (header, data) = match mcap::read::parse_record(op::CHUNK, &buf[start..end]) {
+        let (header, data) = match parse_record(op::CHUNK, &buf[start..end]) {
             Ok(Record::Chunk { header, data }) => (header, data),
             _ => return Err(self.chunk_corrupt(offset as u64, "a chunk record")),
         };

@@ -285,21 +285,31 @@ fn ros1_fixed(fields: &[CompiledField], types: &[CompiledType]) -> Option<usize>
     for f in fields {
         let one = match f.elem {
             Elem::Prim(p) => p.size(),
+            // Arrays of empty elements are not packed: their decoding counts every element.
+            Elem::Struct(i) if types[i].min_size == 0 && f.arity != Arity::Single => return None,
             Elem::Struct(i) => types[i].ros1_fixed_size?,
             Elem::String(_) | Elem::WString(_) => return None,
         };
-        size += match f.arity {
+        // A size beyond the address space is no fixed size (decoding then bounds each element).
+        size = size.checked_add(match f.arity {
             Arity::Single => one,
-            Arity::Fixed(n) => one * n as usize,
+            Arity::Fixed(n) => one.checked_mul(n as usize)?,
             Arity::Dynamic | Arity::Bounded(_) => return None,
-        };
+        })?;
     }
     Some(size)
 }
 
 /// Simulates the CDR (XCDR1) layout of one element starting at absolute `offset`; the end
-/// offset, or None when the size is not fixed.
-fn sim_cdr(fields: &[CompiledField], types: &[CompiledType], mut offset: usize) -> Option<usize> {
+/// offset, or None when the size is not fixed (or not representable). `memo` holds the size of
+/// one element of a nested type by its start phase: the layout depends only on the offset
+/// modulo 8, so a fixed array of n elements takes a few simulated elements, not n.
+fn sim_cdr(
+    fields: &[CompiledField],
+    types: &[CompiledType],
+    mut offset: usize,
+    memo: &mut HashMap<(usize, usize), Option<usize>>,
+) -> Option<usize> {
     for f in fields {
         let count = match f.arity {
             Arity::Single => 1,
@@ -309,12 +319,43 @@ fn sim_cdr(fields: &[CompiledField], types: &[CompiledType], mut offset: usize) 
         match f.elem {
             Elem::Prim(p) => {
                 if count > 0 {
-                    offset = offset.div_ceil(p.align()) * p.align() + p.size() * count;
+                    offset = offset
+                        .div_ceil(p.align())
+                        .checked_mul(p.align())?
+                        .checked_add(p.size().checked_mul(count)?)?;
                 }
             }
+            // Arrays of empty elements are not packed (see ros1_fixed).
+            Elem::Struct(i) if types[i].min_size == 0 && f.arity != Arity::Single => return None,
             Elem::Struct(i) => {
-                for _ in 0..count {
-                    offset = sim_cdr(&types[i].fields, types, offset)?;
+                let mut size_at = |offset: usize| -> Option<usize> {
+                    let key = (i, offset % 8);
+                    if let Some(&size) = memo.get(&key) {
+                        return size;
+                    }
+                    let size =
+                        sim_cdr(&types[i].fields, types, offset % 8, memo).map(|e| e - offset % 8);
+                    memo.insert(key, size);
+                    size
+                };
+                // Element k starts at a phase that repeats within 8 elements: simulate up to
+                // the first repeat, then advance whole periods at once.
+                let mut seen: [Option<(usize, usize)>; 8] = [None; 8];
+                let mut done = 0usize;
+                while done < count {
+                    if let Some((k, at)) = seen[offset % 8] {
+                        let period = done - k;
+                        let cycles = (count - done) / period;
+                        offset = offset.checked_add((offset - at).checked_mul(cycles)?)?;
+                        done += cycles * period;
+                        seen = [None; 8];
+                        if done == count {
+                            break;
+                        }
+                    }
+                    seen[offset % 8] = Some((done, offset));
+                    offset = offset.checked_add(size_at(offset)?)?;
+                    done += 1;
                 }
             }
             Elem::String(_) | Elem::WString(_) => return None,
@@ -360,10 +401,12 @@ fn cdr_strides(fields: &[CompiledField], types: &[CompiledType]) -> [Option<u32>
         if phase % fa != 0 {
             continue;
         }
-        let Some(end) = sim_cdr(fields, types, phase) else {
+        let Some(end) = sim_cdr(fields, types, phase, &mut HashMap::new()) else {
             continue;
         };
-        let next = end.div_ceil(fa) * fa;
+        let Some(next) = end.div_ceil(fa).checked_mul(fa) else {
+            continue;
+        };
         let stride = next - phase;
         if next % ma == phase % ma {
             *slot = u32::try_from(stride).ok();

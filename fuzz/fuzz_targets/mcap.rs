@@ -1,0 +1,6 @@
+#![no_main]
+//! See irispath_ingest::fuzzing::mcap.
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| irispath_ingest::fuzzing::mcap(data));
