@@ -266,6 +266,12 @@ fn assert_archive_problem(report: &ReleaseReport, wants: &str, case: &str) {
         "{case}: expected an archive problem with {wants:?}, got:\n{}",
         shown(report)
     );
+    // A stream that cannot be read to its end is not checked as a bag: no follow-on problems.
+    assert!(
+        report.problems.iter().all(|p| p.check == check::ARCHIVE),
+        "{case}: only archive problems, got:\n{}",
+        shown(report)
+    );
 }
 
 #[test]

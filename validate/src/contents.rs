@@ -15,6 +15,8 @@ use crate::tree::{Entry, Kind};
 
 /// The largest table, text or Parquet file kept in memory.
 pub(crate) const MAX_KEPT_FILE_BYTES: u64 = 1 << 30;
+/// The most reserved up front for a kept file, whatever its header claims.
+const MAX_RESERVED_BYTES: u64 = 16 << 20;
 /// The largest image held while it is decoded.
 pub(crate) const MAX_IMAGE_FILE_BYTES: u64 = 256 << 20;
 
@@ -81,7 +83,12 @@ impl FactsBuilder {
             _ => 0,
         };
         let over = size > limit;
-        let capacity = if over { 0 } else { size as usize };
+        // The header's size is a claim: reserve at most a little, grow with what arrives.
+        let capacity = if over {
+            0
+        } else {
+            size.min(MAX_RESERVED_BYTES) as usize
+        };
         let scanners = if interest == Interest::Points {
             vec![
                 PointScanner::new(&KITTI_POINTS),

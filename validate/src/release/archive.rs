@@ -33,6 +33,9 @@ pub struct ArchiveRead {
     pub top: Option<String>,
     /// "tar" or "tar.zst".
     pub kind: &'static str,
+    /// The stream could not be read to its end (the archive problem says why): what it held
+    /// is not known, so the bag is not checked.
+    pub stopped: bool,
 }
 
 #[derive(Debug)]
@@ -150,7 +153,13 @@ pub fn read_archive(
                     ".",
                     format!("zstd frame window of {window} bytes exceeds the cap of {cap} bytes (window_log_max {}): refused", options.zstd_window_log_max),
                 );
-                return Ok(empty(kind_zst()));
+                return Ok(ArchiveRead {
+                    bag: Bag::default(),
+                    contents: Arc::new(Contents::default()),
+                    top: None,
+                    kind: kind_zst(),
+                    stopped: true,
+                });
             }
         }
         let mut decoder = zstd::stream::read::Decoder::with_buffer(buffered).map_err(|source| {
@@ -187,12 +196,14 @@ pub fn read_archive(
     let mut top: Option<String> = None;
     let mut sizes: Vec<(String, u64, Option<usize>)> = Vec::new();
     let mut scratch = vec![0u8; CHUNK_BYTES];
+    let mut stopped = false;
     loop {
         let entry = match stream.next_entry() {
             Ok(Some(entry)) => entry,
             Ok(None) => break,
             Err(e) => {
                 report_tar_error(&e, "", p);
+                stopped = true;
                 break;
             }
         };
@@ -303,6 +314,7 @@ pub fn read_archive(
         }
         if let Some(e) = failed {
             report_tar_error(&e, &raw, p);
+            stopped = true;
             break;
         }
         let facts = facts.map_or_else(
@@ -341,20 +353,12 @@ pub fn read_archive(
         contents: Arc::new(contents),
         top,
         kind,
+        stopped,
     })
 }
 
 fn kind_zst() -> &'static str {
     "tar.zst"
-}
-
-fn empty(kind: &'static str) -> ArchiveRead {
-    ArchiveRead {
-        bag: Bag::default(),
-        contents: Arc::new(Contents::default()),
-        top: None,
-        kind,
-    }
 }
 
 fn find_oxum(bytes: &[u8]) -> Option<(u64, u64)> {

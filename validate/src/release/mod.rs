@@ -157,6 +157,9 @@ fn validate_part(path: &Path, options: &ReleaseOptions) -> Result<Part, ReleaseE
         (bag, Box::new(at), Tree::new(path), "folder".into(), name)
     } else if meta.is_file() {
         let read = archive::read_archive(path, options, &mut p)?;
+        if read.stopped {
+            return Ok(stopped_part(shown, read.kind, read.top, p, options.fast));
+        }
         let expected = archive_stem(path);
         if let (Some(top), Some(expected)) = (&read.top, &expected) {
             if top != expected {
@@ -204,6 +207,29 @@ fn validate_part(path: &Path, options: &ReleaseOptions) -> Result<Part, ReleaseE
         problems: p.into_vec(),
         info,
     })
+}
+
+/// A part whose stream could not be read to its end: only the archive and entry checks ran.
+fn stopped_part(
+    shown: String,
+    kind: &str,
+    bag: Option<String>,
+    p: report::Problems,
+    fast: bool,
+) -> Part {
+    Part {
+        report: PartReport {
+            part: shown,
+            kind: kind.to_string(),
+            bag,
+            payload_files: 0,
+            payload_bytes: 0,
+            checks: vec![check::ARCHIVE.to_string(), check::ENTRIES.to_string()],
+            fast,
+        },
+        problems: p.into_vec(),
+        info: bagit::BagInfo::default(),
+    }
 }
 
 /// The archive's name without `.tar` / `.tar.zst` / `.tzst`.
