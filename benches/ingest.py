@@ -12,6 +12,9 @@ Needs the release binary (cargo build --release -p irispath-cli) and the peer ve
     --threads 2.
  3. Peak private memory (RssAnon, sampled every 2 ms; file-backed mmap pages excluded) of
     `inspect --verify` on a ~2 GB bag, with VmHWM (which counts mapped file pages) beside it.
+ 4. bz2 on one thread: `irispath --threads 1 inspect --verify` of the bz2 bag against the Rust
+    `rosbag` crate (benches/rosbag-peer, built here with cargo) decompressing every chunk and
+    walking every message record of the same file.
 """
 import argparse
 import json
@@ -26,6 +29,7 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 BIN = ROOT / 'target' / 'release' / 'irispath'
+PEER = ROOT / 'benches' / 'rosbag-peer'
 PY = os.environ.get('IRISPATH_PYTHON', str(ROOT / 'target' / 'peers' / 'venv' / 'bin' / 'python'))
 
 ROSBAGS_ITERATE = """
@@ -107,6 +111,8 @@ def main():
     ap.add_argument('--quick', action='store_true', help='smaller files (a smoke run, not for BENCHMARKS.md)')
     ap.add_argument('--keep', type=pathlib.Path, help='folder to keep the synthetic bags in (reused)')
     ap.add_argument('--repeat', type=int, default=3)
+    ap.add_argument('--only', nargs='+', choices=['verify', 'parallel', 'bz2', 'memory'],
+                    default=['verify', 'parallel', 'bz2', 'memory'], help='sections to run')
     args = ap.parse_args()
     if not BIN.exists():
         raise SystemExit('build first: cargo build --release -p irispath-cli')
@@ -116,6 +122,23 @@ def main():
     results = {'cpus': os.cpu_count()}
 
     # 1. inspect --verify against rosbags iterating raw messages.
+    if 'verify' in args.only:
+        verify_vs_rosbags(work, scale, args, results)
+    # 2. Parallel decompression: one thread against two.
+    if 'parallel' in args.only:
+        parallel(work, scale, args, results)
+    # 4. bz2 on one thread against the rosbag crate (which also decompresses every chunk).
+    if 'bz2' in args.only:
+        bz2_vs_rosbag_crate(work, scale, args, results)
+    # 3. Peak private memory on a large bag.
+    if 'memory' in args.only:
+        memory(work, scale, results)
+    print(json.dumps(results, indent=2))
+    if not args.keep:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def verify_vs_rosbags(work, scale, args, results):
     bag = synth(work / 'plain.bag', 'ros1', 4.0 * scale)
     warm(bag)
     ours, out = best_time([str(BIN), 'inspect', '--verify', '--json', str(bag)], args.repeat)
@@ -129,7 +152,8 @@ def main():
         'irispath_s': ours, 'rosbags_iterate_s': theirs, 'speedup': theirs / ours,
     }
 
-    # 2. Parallel decompression: one thread against two.
+
+def parallel(work, scale, args, results):
     for name, fmt, path in [('bz2', 'ros1-bz2', work / 'bz2.bag'), ('zstd', 'mcap', work / 'zstd.mcap')]:
         synth(path, fmt, 2.0 * scale)
         warm(path)
@@ -137,18 +161,32 @@ def main():
         two, _ = best_time([str(BIN), '--threads', '2', 'inspect', '--verify', str(path)], args.repeat)
         results[f'parallel_{name}'] = {'file_bytes': size_of(path), 'one_thread_s': one, 'two_threads_s': two, 'speedup': one / two}
 
-    # 3. Peak private memory on a large bag.
+
+def bz2_vs_rosbag_crate(work, scale, args, results):
+    run(['cargo', 'build', '--release', '--quiet', '--manifest-path', str(PEER / 'Cargo.toml')])
+    peer_bin = PEER / 'target' / 'release' / 'rosbag-peer'
+    bz2 = synth(work / 'bz2.bag', 'ros1-bz2', 2.0 * scale)
+    warm(bz2)
+    ours, out = best_time([str(BIN), '--threads', '1', 'inspect', '--verify', '--json', str(bz2)], args.repeat)
+    report = json.loads(out)
+    assert sum(t['decode_errors'] for t in report['topics']) == 0
+    theirs, out2 = best_time([str(peer_bin), str(bz2)], args.repeat)
+    assert int(out2.split()[0]) == report['message_count'], (out2, report['message_count'])
+    results['bz2_one_thread_vs_rosbag_crate'] = {
+        'file_bytes': size_of(bz2), 'messages': report['message_count'],
+        'irispath_s': ours, 'rosbag_crate_s': theirs, 'ratio_irispath_over_rosbag': ours / theirs,
+    }
+
+
+def memory(work, scale, results):
     big = synth(work / 'big.bag', 'ros1', 15.0 * scale)
     warm(big)
     peak = peak_memory([str(BIN), 'inspect', '--verify', str(big)])
     results['memory'] = {'bag_bytes': size_of(big), 'peak_private_bytes': peak['anon'], 'peak_rss_with_mapped_bytes': peak['hwm']}
     # The same on a zstd MCAP, where chunks are decompressed into private buffers.
-    peak = peak_memory([str(BIN), 'inspect', '--verify', str(work / 'zstd.mcap')])
-    results['memory_zstd'] = {'file_bytes': size_of(work / 'zstd.mcap'), 'peak_private_bytes': peak['anon'], 'peak_rss_with_mapped_bytes': peak['hwm']}
-
-    print(json.dumps(results, indent=2))
-    if not args.keep:
-        shutil.rmtree(work, ignore_errors=True)
+    zstd = synth(work / 'zstd.mcap', 'mcap', 2.0 * scale)
+    peak = peak_memory([str(BIN), 'inspect', '--verify', str(zstd)])
+    results['memory_zstd'] = {'file_bytes': size_of(zstd), 'peak_private_bytes': peak['anon'], 'peak_rss_with_mapped_bytes': peak['hwm']}
 
 
 if __name__ == '__main__':

@@ -35,7 +35,9 @@ mod tests {
     #[test]
     fn causes_printed_once() {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "gone");
-        let e = anyhow::Error::new(io).context("x.bag: gone").context("opening the run");
+        let e = anyhow::Error::new(io)
+            .context("x.bag: gone")
+            .context("opening the run");
         assert_eq!(describe(&e), "opening the run: x.bag: gone");
         let e = anyhow::anyhow!("inner").context("outer");
         assert_eq!(describe(&e), "outer: inner");

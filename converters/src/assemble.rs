@@ -201,13 +201,16 @@ pub fn odometry_report(
     ))
 }
 
+/// A stamp and the vehicle pose there, or why there is none.
+pub type StampedPose = (i64, Result<nalgebra::Isometry3<f64>, String>);
+
 /// Poses of the vehicle from `source` at every stamp of `role`, in the run's world frame
 /// (stamps it cannot cover are returned as errors, in order).
 pub fn poses_at(
     run: &Run,
     source: &OdometrySource,
     role: SensorRole,
-) -> Result<Vec<(i64, Result<nalgebra::Isometry3<f64>, String>)>, RunError> {
+) -> Result<Vec<StampedPose>, RunError> {
     let cal = load_calibration(run)?;
     let synced = synchronise_run(run)?;
     let (loaded, _) = load_sources(run, &cal);

@@ -149,9 +149,9 @@ fn bz2_bounded(data: &[u8], out: &mut Vec<u8>, limit: u64) -> Result<(), String>
             Ok(bzip2::Status::StreamEnd) => return Ok(()),
             Ok(_) if d.total_in() == read && out.len() == written => {
                 return Err(format!(
-                    "valid bz2 data (the stream ends after {read} of {} bytes without its end marker)",
-                    data.len()
-                ))
+                "valid bz2 data (the stream ends after {read} of {} bytes without its end marker)",
+                data.len()
+            ))
             }
             Ok(_) => {}
             Err(e) => return Err(format!("valid bz2 data ({e})")),

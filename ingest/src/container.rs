@@ -111,6 +111,9 @@ pub struct FileSummary {
 }
 
 /// A reader of one file.
+/// Containers opened from one path, each with what salvaging it lost.
+pub type OpenedContainers = Vec<(Box<dyn Container>, Vec<crate::recording::Loss>)>;
+
 pub trait Container: Send + Sync {
     /// The file.
     fn path(&self) -> &Path;

@@ -68,8 +68,9 @@ pub enum IngestError {
         path: PathBuf,
         place: Place,
         topic: String,
+        /// Boxed: the decoder's error is large, and every `Result` of this crate carries it.
         #[source]
-        source: DecodeError,
+        source: Box<DecodeError>,
     },
     /// A valid file using something this reader does not handle.
     #[error("{path}: unsupported: {what}")]

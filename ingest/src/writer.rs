@@ -82,7 +82,8 @@ impl OutputFormat {
 enum Inner {
     Bag1(Bag1Writer),
     Rosbag2(Rosbag2Writer),
-    Mcap(McapWriter),
+    /// Boxed: an MCAP writer is much larger than the others.
+    Mcap(Box<McapWriter>),
 }
 
 /// A declared topic.
@@ -124,11 +125,11 @@ impl RecordingWriter {
                 path,
                 Rosbag2Storage::Mcap(McapCompression::None),
             )?),
-            OutputFormat::Mcap => Inner::Mcap(McapWriter::create(
+            OutputFormat::Mcap => Inner::Mcap(Box::new(McapWriter::create(
                 path,
                 Encoding::Cdr,
                 McapCompression::Zstd,
-            )?),
+            )?)),
         };
         Ok(RecordingWriter {
             format,

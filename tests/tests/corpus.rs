@@ -120,11 +120,11 @@ fn service_events_in_mcap_and_db3() {
     let mcap = corpus().join("rosbag2/mcap_bag_with_topics_and_service_events");
     let db3 = corpus().join("rosbag2/sqlite3_bag_with_topics_and_service_events");
     assert!(
-        try_rosbags_dump(&[mcap.clone()]).is_err(),
+        try_rosbags_dump(std::slice::from_ref(&mcap)).is_err(),
         "rosbags now opens the service-event mcap: compare it"
     );
     let events = |p: &PathBuf| -> Vec<serde_json::Value> {
-        our_dump(&[p.clone()])
+        our_dump(std::slice::from_ref(p))
             .into_iter()
             .filter(|d| d.topic.ends_with("_service_event"))
             .map(|d| d.msg.unwrap_or_else(|e| panic!("{p:?}: {e}")))

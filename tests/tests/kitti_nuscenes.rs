@@ -256,11 +256,15 @@ fn pykitti_odometry_loads_with_poses_and_tr() {
     assert_eq!(v["frames"].as_u64(), Some(frames as u64));
     let poses = v["poses"].as_array().expect("poses");
     assert_eq!(poses.len(), frames);
-    for r in 0..4 {
-        for col in 0..4 {
+    let first = poses[0].as_array().expect("rows");
+    assert_eq!(first.len(), 4, "a 4x4 pose");
+    for (r, row) in first.iter().enumerate() {
+        let row = row.as_array().expect("columns");
+        assert_eq!(row.len(), 4, "a 4x4 pose");
+        for (col, value) in row.iter().enumerate() {
             let want = if r == col { 1.0 } else { 0.0 };
             assert!(
-                (poses[0][r][col].as_f64().expect("n") - want).abs() < 1e-9,
+                (value.as_f64().expect("n") - want).abs() < 1e-9,
                 "first pose is the identity"
             );
         }
@@ -360,7 +364,7 @@ fn nuscenes_devkit_loads_renders_and_reads_the_clouds() {
             .collect();
         (l.header.stamp_ns, bytes)
     });
-    let hap = source_sums("/livox/hap/points", |s, v| velodyne_points_xyz_i(s, v));
+    let hap = source_sums("/livox/hap/points", velodyne_points_xyz_i);
     for (prefix, sums) in [
         (
             "samples/LIDAR_FRONT_MID360/synth-day__LIDAR_FRONT_MID360__",

@@ -66,7 +66,10 @@ fn near_ground(manifest: &std::path::Path) -> Vec<bool> {
     let frames = role_frames(&run).expect("frames");
     let ir_frame = &frames[&irispath_ingest::role::SensorRole::Ir];
     let ir = &cal.cameras[ir_frame];
-    let plane = Plane::ground(&cal.graph.pose("base_link", ir_frame).expect("pose"), GROUND_Z_M);
+    let plane = Plane::ground(
+        &cal.graph.pose("base_link", ir_frame).expect("pose"),
+        GROUND_Z_M,
+    );
     (0..ir.height)
         .flat_map(|v| (0..ir.width).map(move |u| (u, v)))
         .map(|(u, v)| {
@@ -231,7 +234,11 @@ fn recorded_homography_is_the_warp() {
     let v: Value = serde_json::from_str(&peer("pairs_check.py", &[out.as_os_str()])).expect("json");
     let rig = f.scenario.rig();
     let (ir, rgb) = (&rig.ir_camera, &rig.rgb_camera);
-    assert!(ir.distortion.iter().chain(&rgb.distortion).any(|d| *d != 0.0));
+    assert!(ir
+        .distortion
+        .iter()
+        .chain(&rgb.distortion)
+        .any(|d| *d != 0.0));
     let ir_in_rgb = rig.rgb_in_ir().inverse();
     // The ground plane n . X = d in the IR frame.
     let vehicle_in_ir = rig.ir_camera_optical.inverse();
@@ -244,7 +251,7 @@ fn recorded_homography_is_the_warp() {
             for upx in (0..ir.width).step_by(4) {
                 let ray = ir.ray(f64::from(upx), f64::from(vpx));
                 let t = d / normal.dot(&ray);
-                if !(t > 0.0) || (ray * t).norm() > CLASS_CHECK_RANGE_M {
+                if !t.is_finite() || t <= 0.0 || (ray * t).norm() > CLASS_CHECK_RANGE_M {
                     continue;
                 }
                 let x_rgb = ir_in_rgb * Point3::from(ray * t);
@@ -260,14 +267,21 @@ fn recorded_homography_is_the_warp() {
     assert!(errors.len() > 1_000, "{} ground pixels", errors.len());
     errors.sort_by(f64::total_cmp);
     let (median, p90) = (errors[errors.len() / 2], errors[errors.len() * 9 / 10]);
-    eprintln!("recorded H against the exact ground mapping: median {median:.2e} px, p90 {p90:.2e} px");
-    assert!(median <= 0.5 && p90 <= 0.5, "median {median} px, p90 {p90} px");
+    eprintln!(
+        "recorded H against the exact ground mapping: median {median:.2e} px, p90 {p90:.2e} px"
+    );
+    assert!(
+        median <= 0.5 && p90 <= 0.5,
+        "median {median} px, p90 {p90} px"
+    );
 
     // Re-warp the sources with the recorded H (OpenCV) and compare with the written images.
     let sources = f.dir.path().join("homography-sources");
     std::fs::create_dir_all(&sources).expect("dir");
-    let wanted: std::collections::HashMap<i64, i64> =
-        rows.iter().map(|r| (r.rgb_stamp_ns, r.ir_stamp_ns)).collect();
+    let wanted: std::collections::HashMap<i64, i64> = rows
+        .iter()
+        .map(|r| (r.rgb_stamp_ns, r.ir_stamp_ns))
+        .collect();
     let mut paths = serde_json::Map::new();
     source_images(&f.manifest, Scenario::topic(SensorId::Rgb), |stamp, img| {
         let Some(ir_stamp) = wanted.get(&stamp) else {
@@ -275,8 +289,15 @@ fn recorded_homography_is_the_warp() {
         };
         let decoded = irispath_converters::encode::decode_image(img).expect("rgb");
         let path = sources.join(format!("{stamp}.png"));
-        std::fs::write(&path, irispath_converters::encode::png(&decoded).expect("png")).expect("write");
-        paths.insert(ir_stamp.to_string(), Value::from(path.display().to_string()));
+        std::fs::write(
+            &path,
+            irispath_converters::encode::png(&decoded).expect("png"),
+        )
+        .expect("write");
+        paths.insert(
+            ir_stamp.to_string(),
+            Value::from(path.display().to_string()),
+        );
     });
     assert_eq!(paths.len(), rows.len(), "a source RGB for every pair");
     let cams = serde_json::json!({
@@ -302,7 +323,12 @@ fn recorded_homography_is_the_warp() {
             "pair {}: the recorded H reaches {compared} of the {opaque} written pixels",
             p["ir_stamp_ns"]
         );
-        for (c, m) in p["mean_abs_diff"].as_array().expect("diff").iter().enumerate() {
+        for (c, m) in p["mean_abs_diff"]
+            .as_array()
+            .expect("diff")
+            .iter()
+            .enumerate()
+        {
             let m = m.as_f64().expect("mean");
             worst = worst.max(m);
             assert!(

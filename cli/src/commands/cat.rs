@@ -44,9 +44,8 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
-    let mut printed = 0usize;
     let mut messages = rec.messages(Some(&wanted));
-    for m in messages.by_ref() {
+    for (printed, m) in messages.by_ref().enumerate() {
         if args.limit.is_some_and(|l| printed >= l) {
             break;
         }
@@ -64,14 +63,13 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
                 path: rec.files()[c.file].path().to_path_buf(),
                 place: m.place.clone(),
                 topic: c.info.topic.clone(),
-                source,
+                source: Box::new(source),
             })?;
         let line = message_json(schema, &value, m.log_time_ns)?;
         if writeln!(out, "{line}").is_err() {
             // A closed pipe (`| head`) ends the output quietly.
             return Ok(exit::SUCCESS);
         }
-        printed += 1;
     }
     out.flush().ok();
     if !messages.losses().is_empty() {

@@ -174,12 +174,15 @@ fn lines(v: impl Iterator<Item = String>) -> String {
     v.map(|l| l + "\n").collect()
 }
 
+/// Odometry sources left out of the pose files, each with why.
+pub(crate) type SourcesLeftOut = Vec<(String, String)>;
+
 /// Writes timestamps, oxts and calibration (raw) and calib/times/poses (odometry); returns the
 /// extra pose files written and the sources left out with why.
 pub(crate) fn finish(
     ctx: &Context<'_>,
     k: &KittiPlan,
-) -> Result<(Vec<String>, Vec<(String, String)>), ConvertError> {
+) -> Result<(Vec<String>, SourcesLeftOut), ConvertError> {
     let ist = FixedOffset::east_opt(crate::run::metadata::IST_OFFSET_S)
         .ok_or_else(|| ConvertError::Data("IST offset".into()))?;
     let image_00 = ctx.opts.kitti.image_00;

@@ -143,11 +143,11 @@ pub(crate) fn plan(ctx: &Context<'_>, plan: &mut Plan) -> Result<NuscenesPlan, C
             scene_token: scene_tokens[scene_of_key[i]].clone(),
         });
     }
-    for s in 0..n_scenes {
+    for (s, scene_token) in scene_tokens.iter().enumerate().take(n_scenes) {
         let members: Vec<usize> = (0..keys.len()).filter(|&i| scene_of_key[i] == s).collect();
         let (first, last) = (members[0], members[members.len() - 1]);
         tables.scene.push(Scene {
-            token: scene_tokens[s].clone(),
+            token: scene_token.clone(),
             log_token: log_token.clone(),
             nbr_samples: members.len(),
             first_sample_token: sample_tokens[first].clone(),

@@ -87,8 +87,11 @@ fn encode_file(
     }
 }
 
+/// The bytes of one message for each file (by index) it is wanted in.
+type Encoded = Vec<(usize, Arc<Vec<u8>>)>;
+
 /// Encodes one message into every file it is wanted in (each kind once).
-fn encode_job(job: &Job<'_>) -> Result<Vec<(usize, Arc<Vec<u8>>)>, ConvertError> {
+fn encode_job(job: &Job<'_>) -> Result<Encoded, ConvertError> {
     let bad = |e: String| ConvertError::Data(format!("{}: {e}", job.what));
     let value = decode(&job.schema, &job.data, job.encoding).map_err(|e| bad(e.to_string()))?;
     let short = job.schema.root_name().short().to_string();

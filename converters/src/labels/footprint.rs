@@ -6,7 +6,7 @@
 use super::LabelOptions;
 use crate::convert::ConvertError;
 use crate::odometry::Trajectory;
-use crate::run::{Run, RunError};
+use crate::run::Run;
 use crate::sync::{collect_streams, Sample};
 use irispath_calib::{Calibration, CameraModel};
 use irispath_ingest::role::SensorRole;
@@ -71,8 +71,7 @@ impl<'a> Finder<'a> {
             .graph
             .pose(frame, vehicle)
             .map_err(|e| ConvertError::Data(format!("camera {}: {e}", camera.name())))?;
-        let streams =
-            collect_streams(run, &[camera], run.manifest.sync.stamp).map_err(RunError::from)?;
+        let streams = collect_streams(run, &[camera], run.manifest.sync.stamp)?;
         let images = streams
             .get(&camera)
             .map(|s| s.samples.clone())

@@ -138,7 +138,7 @@ pub fn write_labels(
             });
         }
     }
-    rows.sort_by(|a, b| (a.window.stamp_ns, a.camera).cmp(&(b.window.stamp_ns, b.camera)));
+    rows.sort_by_key(|r| (r.window.stamp_ns, r.camera));
     progress.planned(Target::Labels, plan.files_of(Target::Labels));
     let written = pass::run(run, &plan, progress)?;
     table::write(table_path, run, &rows, opts).map_err(|e| ConvertError::Data(e.to_string()))?;

@@ -31,13 +31,16 @@ pub struct CostWindow {
     pub cost: f64,
 }
 
+/// Windows left out, counted by reason.
+pub type LeftOut = Vec<(String, usize)>;
+
 /// Every window with its cost; windows left out are counted by reason.
 pub fn label_windows(
     series: &[VerticalSample],
     primary: &Trajectory,
     bounds: (i64, i64),
     opts: &LabelOptions,
-) -> Result<(Vec<CostWindow>, Vec<(String, usize)>), ConvertError> {
+) -> Result<(Vec<CostWindow>, LeftOut), ConvertError> {
     let (ext, gap) = bounds;
     let (Some(first), Some(last)) = (series.first(), series.last()) else {
         return Err(ConvertError::Data("no IMU samples".into()));

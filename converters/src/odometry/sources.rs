@@ -111,12 +111,7 @@ fn odometry_role(
         .first()
         .ok_or_else(|| data_err(run, format!("no {} odometry messages", role.name())))?;
     // The child frame when the calibration knows it, else the manifest's body frame.
-    let body = if cal
-        .graph
-        .frames()
-        .iter()
-        .any(|f| *f == first.child_frame_id)
-    {
+    let body = if cal.graph.frames().contains(&first.child_frame_id) {
         first.child_frame_id.clone()
     } else {
         default_body.to_string()

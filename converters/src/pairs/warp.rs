@@ -120,7 +120,17 @@ mod tests {
     use nalgebra::{Translation3, UnitQuaternion};
 
     fn camera(w: u32, h: u32, f: f64) -> CameraModel {
-        let k = [f, 0.0, (w as f64 - 1.0) / 2.0, 0.0, f, 6.0 + h as f64 / 2.0, 0.0, 0.0, 1.0];
+        let k = [
+            f,
+            0.0,
+            (w as f64 - 1.0) / 2.0,
+            0.0,
+            f,
+            6.0 + h as f64 / 2.0,
+            0.0,
+            0.0,
+            1.0,
+        ];
         CameraModel::from_k(w, h, &k, Distortion::None).expect("camera")
     }
 
@@ -139,7 +149,10 @@ mod tests {
             Translation3::new(0.0, 0.4, 0.1),
             UnitQuaternion::from_euler_angles(-std::f64::consts::FRAC_PI_2 - 0.26, 0.0, 0.0),
         );
-        for plane in [Plane::ground(&vehicle_in_ir, -1.2), Plane::fronto_parallel(4.0)] {
+        for plane in [
+            Plane::ground(&vehicle_in_ir, -1.2),
+            Plane::fronto_parallel(4.0),
+        ] {
             let h = plane.homography(&ir, &rgb, &ir_in_rgb).expect("homography");
             let mut checked = 0;
             for (u, v) in [(3.0, 40.0), (32.0, 47.0), (60.0, 30.0), (20.0, 10.0)] {

@@ -23,7 +23,7 @@ impl Sink<'_> {
     fn align(&mut self, a: usize) {
         if let Some(origin) = self.cdr_origin {
             let a = a.min(8);
-            while (self.out.len() - origin) % a != 0 {
+            while !(self.out.len() - origin).is_multiple_of(a) {
                 self.out.push(0);
             }
         }

@@ -34,28 +34,6 @@ pub enum DefinitionFormat {
     Idl,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn service_event_from_srv_text() {
-        let main = TypeName::parse("test_msgs/srv/BasicTypes_Event").expect("name");
-        let defs = parse_definition(
-            &main,
-            "bool a\nstring s\n---\nint32 b\n",
-            DefinitionFormat::Msg,
-            Dialect::Ros2,
-        )
-        .expect("parses");
-        assert_eq!(defs[0].name, main);
-        assert_eq!(defs[0].fields[1].arity, Arity::Bounded(1));
-        assert_eq!(defs[1].name.as_str(), "test_msgs/srv/BasicTypes_Request");
-        assert_eq!(defs[1].fields.len(), 2);
-        assert_eq!(defs[2].fields[0].name, "b");
-    }
-}
-
 /// Parses a definition text carried by a file into its message definitions, main type first.
 pub fn parse_definition(
     main: &TypeName,
@@ -129,4 +107,26 @@ fn service_event_defs(
         defs.swap(0, pos);
     }
     Ok(defs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn service_event_from_srv_text() {
+        let main = TypeName::parse("test_msgs/srv/BasicTypes_Event").expect("name");
+        let defs = parse_definition(
+            &main,
+            "bool a\nstring s\n---\nint32 b\n",
+            DefinitionFormat::Msg,
+            Dialect::Ros2,
+        )
+        .expect("parses");
+        assert_eq!(defs[0].name, main);
+        assert_eq!(defs[0].fields[1].arity, Arity::Bounded(1));
+        assert_eq!(defs[1].name.as_str(), "test_msgs/srv/BasicTypes_Request");
+        assert_eq!(defs[1].fields.len(), 2);
+        assert_eq!(defs[2].fields[0].name, "b");
+    }
 }

@@ -3,7 +3,7 @@
 
 use super::Loss;
 use crate::bag1::{self, Bag1Reader};
-use crate::container::Container;
+use crate::container::{Container, OpenedContainers};
 use crate::error::{IngestError, Place, Result};
 use crate::mcapfile::{self, McapReader};
 use crate::rosbag2::{open_folder, Db3Reader};
@@ -82,7 +82,7 @@ pub fn open_container(path: &Path, salvage: bool) -> Result<(Box<dyn Container>,
 pub(super) fn open_path(
     path: &Path,
     salvage: bool,
-) -> Result<Vec<(Box<dyn Container>, Vec<Loss>)>> {
+) -> Result<OpenedContainers> {
     if path.is_dir() {
         if path.join("metadata.yaml").is_file() {
             return Ok(open_folder(path, salvage)?.1);

@@ -17,6 +17,18 @@ use std::sync::{Arc, Mutex};
 const BLOCK_BYTES: u64 = 8 << 20;
 const BLOCK_ROWS: usize = 20_000;
 
+/// A run of consecutive `messages` rows read as one unit while indexing.
+struct Block {
+    first_id: i64,
+    last_id: i64,
+    start_ns: u64,
+    end_ns: u64,
+    rows: usize,
+    bytes: u64,
+    /// Rows per topic id.
+    connections: BTreeMap<u32, u64>,
+}
+
 /// One `.db3` file, indexed by row blocks.
 pub struct Db3Reader {
     path: PathBuf,
@@ -247,21 +259,18 @@ impl Db3Reader {
             .prepare("SELECT id, timestamp, topic_id, length(data) FROM messages ORDER BY id")
             .map_err(|e| self.sql(e))?;
         let mut rows = s.query([]).map_err(|e| self.sql(e))?;
-        let mut block: Option<(i64, i64, u64, u64, usize, u64, BTreeMap<u32, u64>)> = None;
+        let mut block: Option<Block> = None;
         let mut units = Vec::new();
         let mut ranges = Vec::new();
-        let close = |b: (i64, i64, u64, u64, usize, u64, BTreeMap<u32, u64>),
-                     units: &mut Vec<UnitInfo>,
-                     ranges: &mut Vec<(i64, i64)>| {
-            let (first, last, lo, hi, n, _, conns) = b;
+        let close = |b: Block, units: &mut Vec<UnitInfo>, ranges: &mut Vec<(i64, i64)>| {
             units.push(UnitInfo {
-                start_ns: lo,
-                end_ns: hi,
-                offset: first as u64,
-                count: Some(n as u64),
-                connections: conns.into_iter().collect(),
+                start_ns: b.start_ns,
+                end_ns: b.end_ns,
+                offset: b.first_id as u64,
+                count: Some(b.rows as u64),
+                connections: b.connections.into_iter().collect(),
             });
-            ranges.push((first, last));
+            ranges.push((b.first_id, b.last_id));
         };
         while let Some(row) = rows.next().map_err(|e| self.sql(e))? {
             let id: i64 = row.get(0).map_err(|e| self.sql(e))?;
@@ -280,14 +289,22 @@ impl Db3Reader {
             })?;
             let topic = u32::try_from(topic).unwrap_or(u32::MAX);
             let len = len.unwrap_or(0).max(0) as u64;
-            let b = block.get_or_insert_with(|| (id, id, ts, ts, 0, 0, BTreeMap::new()));
-            b.1 = id;
-            b.2 = b.2.min(ts);
-            b.3 = b.3.max(ts);
-            b.4 += 1;
-            b.5 += len;
-            *b.6.entry(topic).or_default() += 1;
-            if b.5 >= BLOCK_BYTES || b.4 >= BLOCK_ROWS {
+            let b = block.get_or_insert_with(|| Block {
+                first_id: id,
+                last_id: id,
+                start_ns: ts,
+                end_ns: ts,
+                rows: 0,
+                bytes: 0,
+                connections: BTreeMap::new(),
+            });
+            b.last_id = id;
+            b.start_ns = b.start_ns.min(ts);
+            b.end_ns = b.end_ns.max(ts);
+            b.rows += 1;
+            b.bytes += len;
+            *b.connections.entry(topic).or_default() += 1;
+            if b.bytes >= BLOCK_BYTES || b.rows >= BLOCK_ROWS {
                 if let Some(full) = block.take() {
                     close(full, &mut units, &mut ranges);
                 }

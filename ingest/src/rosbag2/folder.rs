@@ -2,17 +2,16 @@
 
 use super::db3::Db3Reader;
 use super::metadata::BagMetadata;
-use crate::container::Container;
+use crate::container::OpenedContainers;
 use crate::error::{IngestError, Place, Result};
 use crate::mcapfile::McapReader;
-use crate::recording::Loss;
 use std::path::{Path, PathBuf};
 
 /// Opens every storage file a bag folder's metadata.yaml lists, in its order.
 pub fn open_folder(
     dir: &Path,
     salvage: bool,
-) -> Result<(BagMetadata, Vec<(Box<dyn Container>, Vec<Loss>)>)> {
+) -> Result<(BagMetadata, OpenedContainers)> {
     let meta_path = dir.join("metadata.yaml");
     let text = std::fs::read_to_string(&meta_path).map_err(|e| IngestError::io(&meta_path, e))?;
     let meta =
@@ -35,7 +34,7 @@ pub fn open_folder(
             "relative_file_paths listing the storage files",
         ));
     }
-    let mut out: Vec<(Box<dyn Container>, Vec<Loss>)> = Vec::new();
+    let mut out: OpenedContainers = Vec::new();
     for rel in &paths {
         let path = resolve(dir, rel).ok_or_else(|| {
             IngestError::corrupt(

@@ -26,7 +26,7 @@ const QOS_VOLATILE: &str = "- history: 3\n  depth: 0\n  reliability: 1\n  durabi
 
 enum Store {
     Sqlite(Connection),
-    Mcap(McapWriter),
+    Mcap(Box<McapWriter>),
 }
 
 struct Topic {
@@ -104,11 +104,11 @@ impl Rosbag2Writer {
                 let file_name = format!("{name}_0.mcap");
                 (
                     file_name.clone(),
-                    Store::Mcap(McapWriter::create(
+                    Store::Mcap(Box::new(McapWriter::create(
                         &tmp_dir.join(&file_name),
                         Encoding::Cdr,
                         c,
-                    )?),
+                    )?)),
                 )
             }
         };
