@@ -4,9 +4,11 @@
 //! the archives in `sha256sum -c` format.
 
 use crate::error::ReleaseError;
+use crate::hash::hex;
 use crate::manifest::Compression;
 use crate::progress::BuildProgress;
 use crate::tar::TarWriter;
+use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -24,10 +26,30 @@ pub fn archive_name(bag: &str, c: Compression) -> String {
     }
 }
 
+/// The archive file, hashed (SHA-256) and counted as its bytes are written, so the archive is
+/// never read again for SHA256SUMS.
+struct Hashed {
+    file: std::fs::File,
+    sha256: Sha256,
+    bytes: u64,
+}
+
+impl Write for Hashed {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.sha256.update(&buf[..n]);
+        self.bytes += n as u64;
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
 /// Where the tar stream goes: the file, or a zstd encoder in front of it.
 enum Sink {
-    Plain(BufWriter<std::fs::File>),
-    Zstd(zstd::stream::Encoder<'static, BufWriter<std::fs::File>>),
+    Plain(BufWriter<Hashed>),
+    Zstd(zstd::stream::Encoder<'static, BufWriter<Hashed>>),
 }
 
 impl Write for Sink {
@@ -46,13 +68,14 @@ impl Write for Sink {
 }
 
 impl Sink {
-    /// Ends the zstd frame and flushes; returns the file.
-    fn finish(self) -> std::io::Result<std::fs::File> {
+    /// Ends the zstd frame and flushes; returns the file's size and SHA-256 (hex).
+    fn finish(self) -> std::io::Result<(u64, String)> {
         let buffered = match self {
             Sink::Plain(w) => w,
             Sink::Zstd(w) => w.finish()?,
         };
-        buffered.into_inner().map_err(|e| e.into_error())
+        let h = buffered.into_inner().map_err(|e| e.into_error())?;
+        Ok((h.bytes, hex(&h.sha256.finalize())))
     }
 }
 
@@ -63,7 +86,8 @@ struct Item {
 }
 
 /// Writes the bag folder `bag_dir` (named `bag`) whose files are `files` (names relative to
-/// the bag) to `out`; `mtime` is the release date at 00:00 UTC.
+/// the bag) to `out`; `mtime` is the release date at 00:00 UTC. Returns the archive's size and
+/// SHA-256 (hex).
 pub fn write_archive(
     bag: &str,
     bag_dir: &Path,
@@ -72,7 +96,7 @@ pub fn write_archive(
     compression: Compression,
     mtime: u64,
     progress: &dyn BuildProgress,
-) -> Result<(), ReleaseError> {
+) -> Result<(u64, String), ReleaseError> {
     let mut dirs: BTreeSet<String> = BTreeSet::new();
     dirs.insert(format!("{bag}/"));
     for f in files {
@@ -94,7 +118,14 @@ pub fn write_archive(
         .collect();
     items.sort_by(|a, b| a.name.as_bytes().cmp(b.name.as_bytes()));
     let file = std::fs::File::create(out).map_err(ReleaseError::io(out))?;
-    let buffered = BufWriter::with_capacity(1 << 20, file);
+    let buffered = BufWriter::with_capacity(
+        1 << 20,
+        Hashed {
+            file,
+            sha256: Sha256::new(),
+            bytes: 0,
+        },
+    );
     let sink = match compression {
         Compression::None => Sink::Plain(buffered),
         Compression::Zstd => {
@@ -120,9 +151,8 @@ pub fn write_archive(
         }
     }
     let sink = tar.finish().map_err(ReleaseError::io(out))?;
-    let file = sink.finish().map_err(ReleaseError::io(out))?;
-    file.sync_all().map_err(ReleaseError::io(out))?;
-    Ok(())
+    // Renamed into DIST only when complete; like the layouts' files, not synced to disk.
+    sink.finish().map_err(ReleaseError::io(out))
 }
 
 /// `SHA256SUMS`: `<hex>  <archive name>` lines sorted by name.

@@ -139,6 +139,13 @@ pub fn build(
         std::fs::remove_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
     }
     std::fs::create_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    let started = std::time::Instant::now();
+    let timing = |what: &str| {
+        tracing::info!(
+            "{what}: done after {:.2} s",
+            started.elapsed().as_secs_f64()
+        )
+    };
     progress.step(&format!("building {} runs", runs.len()));
     let base = m.base();
     let staged: Vec<stage::StagedRun> = release_runs
@@ -150,6 +157,7 @@ pub fn build(
         })
         .collect::<Result<_, _>>()?;
     drop(runs);
+    timing("runs built");
     let entries = payload::collect(&staged, &m)?;
     let mut problems = payload::shared_file_conflicts(&entries, &staged)?;
     let names: Vec<String> = entries.iter().map(|e| format!("data/{}", e.rel)).collect();
@@ -180,6 +188,7 @@ pub fn build(
             .map(|(bag, archive, s)| (part.clone(), bag, archive, s))
         })
         .collect::<Result<_, _>>()?;
+    timing("bags hashed and archived");
     progress.step("publishing");
     publish(out, &staging, built, &staged)
 }
@@ -198,9 +207,12 @@ fn build_part(
 ) -> Result<(PathBuf, PathBuf, PartSummary), ReleaseError> {
     let bag_dir = staging.join("bags").join(&part.name);
     std::fs::create_dir_all(&bag_dir).map_err(ReleaseError::io(&bag_dir))?;
+    let t0 = std::time::Instant::now();
     let files = payload::materialize(part, entries, uses, &bag_dir)?;
     progress.planned(2 * files.len() as u64);
+    let t1 = std::time::Instant::now();
     let hashed = bagit::hash_payload(&files, progress)?;
+    let t2 = std::time::Instant::now();
     let part_runs: Vec<&stage::StagedRun> = staged
         .iter()
         .filter(|s| part.runs.contains(&s.run.index))
@@ -252,7 +264,8 @@ fn build_part(
     std::fs::create_dir_all(&archives).map_err(ReleaseError::io(&archives))?;
     let archive_path = archives.join(&archive_name);
     let mtime = u64::try_from(m.date_published.unix_seconds()).unwrap_or(0);
-    archive::write_archive(
+    let t3 = std::time::Instant::now();
+    let (archive_bytes, archive_sha256) = archive::write_archive(
         &part.name,
         &bag_dir,
         &names,
@@ -261,13 +274,21 @@ fn build_part(
         mtime,
         progress,
     )?;
-    let d = hash::digest_file(&archive_path, false)?;
+    let s = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64();
+    tracing::info!(
+        "{}: payload placed in {:.2} s, hashed in {:.2} s, card and tag files in {:.2} s, archived (and hashed) in {:.2} s",
+        part.name,
+        s(t0, t1),
+        s(t1, t2),
+        s(t2, t3),
+        t3.elapsed().as_secs_f64()
+    );
     let summary = PartSummary {
         name: part.name.clone(),
         bag: PathBuf::new(),
         archive: PathBuf::from(&archive_name),
-        archive_sha256: d.sha256,
-        archive_bytes: d.bytes,
+        archive_sha256,
+        archive_bytes,
         files: hashed.len(),
         bytes: hashed.iter().map(|h| h.digests.bytes).sum(),
     };
