@@ -14,6 +14,7 @@ best of --repeat.
 import argparse
 import os
 import pathlib
+import resource
 import shutil
 import subprocess
 import tempfile
@@ -40,13 +41,18 @@ def run(cmd, **kw):
 
 
 def timed(fn, repeat):
-    best = None
+    """Best wall time and best CPU time (user + system of the child processes) of `repeat` runs."""
+    best, best_cpu = None, None
     for _ in range(repeat):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         fn()
         dt = time.perf_counter() - t0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
         best = dt if best is None else min(best, dt)
-    return best
+        best_cpu = cpu if best_cpu is None else min(best_cpu, cpu)
+    return best, best_cpu
 
 
 def du(path):
@@ -95,19 +101,20 @@ def main():
             run([b, *t, 'release', 'build', work / f'release-{compression}.toml', '-o', out])
         return go
 
-    seq = timed(sequential, a.repeat)
-    rel = timed(release('none'), a.repeat)
-    rel1 = timed(release('none', 1), a.repeat)
-    zst = timed(release('zstd'), a.repeat)
+    seq, seq_cpu = timed(sequential, a.repeat)
+    rel, rel_cpu = timed(release('none'), a.repeat)
+    rel1, _ = timed(release('none', 1), a.repeat)
+    zst, zst_cpu = timed(release('zstd'), a.repeat)
     payload = du(work / 'dist-none-None' / 'bench-1.0.0' / 'data')
     tar = os.path.getsize(work / 'dist-none-None' / 'bench-1.0.0.tar')
     zsize = os.path.getsize(work / 'dist-zstd-None' / 'bench-1.0.0.tar.zst')
     print(f'inputs: 2 runs, {inputs / 1e6:.1f} MB of recordings; payload {payload / 1e6:.1f} MB, tar {tar / 1e6:.1f} MB, '
-          f'tar.zst {zsize / 1e6:.1f} MB ({zsize / tar:.3f} of the tar)')
-    print(f'convert + pairs + labels, one run after another: {seq:.2f} s')
-    print(f'release build (all cores, tar):                  {rel:.2f} s  -> {seq / rel:.2f}x the sequential commands\' speed')
-    print(f'release build --threads 1 (tar):                 {rel1:.2f} s  -> {rel1 / rel:.2f}x speedup from the second core')
-    print(f'release build (all cores, tar.zst):              {zst:.2f} s  -> {seq / zst:.2f}x')
+          f'tar.zst {zsize / 1e6:.1f} MB ({zsize / tar:.3f} of the tar); load average (1 min) at the end: {os.getloadavg()[0]:.1f}')
+    print(f'convert + pairs + labels, one run after another: {seq:.2f} s wall, {seq_cpu:.2f} s CPU')
+    print(f'release build (all cores, tar):                  {rel:.2f} s wall, {rel_cpu:.2f} s CPU -> '
+          f'{seq / rel:.2f}x the sequential commands\' speed, {rel_cpu / seq_cpu:.2f}x their CPU')
+    print(f'release build --threads 1 (tar):                 {rel1:.2f} s wall -> {rel1 / rel:.2f}x speedup from the second core')
+    print(f'release build (all cores, tar.zst):              {zst:.2f} s wall, {zst_cpu:.2f} s CPU -> {seq / zst:.2f}x')
     if not a.keep:
         shutil.rmtree(work, ignore_errors=True)
 
