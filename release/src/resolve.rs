@@ -43,7 +43,8 @@ pub fn resolve_runs(m: &ReleaseManifest) -> Result<Vec<ReleaseRun>, Vec<Problem>
         let key = format!("runs[{i}]");
         let joined = base.join(entry);
         if is_glob(entry) {
-            let pattern = joined.to_string_lossy().into_owned();
+            // The folder is taken literally (it may hold `[` or `*`), the entry as a glob.
+            let pattern = format!("{}/{entry}", glob::Pattern::escape(&base.to_string_lossy()));
             match glob::glob(&pattern) {
                 Err(e) => problems.push(Problem::new(&key, format!("a valid glob ({e})"))),
                 Ok(paths) => {
@@ -150,6 +151,16 @@ mod tests {
         );
         assert_eq!((runs[1].drive(), runs[1].sequence()), (2, 1));
         assert_eq!(runs[3].key, "runs[1]");
+    }
+
+    #[test]
+    fn the_folder_of_the_manifest_is_no_glob() {
+        let d = tempfile::tempdir().expect("tmp");
+        let base = d.path().join("odd [x]*");
+        std::fs::create_dir_all(&base).expect("mkdir");
+        std::fs::write(base.join("a.toml"), "").expect("write");
+        let runs = resolve_runs(&manifest(&base, &["*.toml"])).expect("resolves");
+        assert_eq!(runs.len(), 1);
     }
 
     #[test]
