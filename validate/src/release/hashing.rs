@@ -1,7 +1,8 @@
 //! sha256 and sha512 of every payload byte, both from one read of the bytes: across files in
 //! parallel (rayon) for a folder, and for a stream by hashing workers that the reading thread
-//! feeds with shared chunks (a file's sha512 to the least loaded worker, its sha256 to the least
-//! loaded of the others, so the two run side by side).
+//! feeds with shared chunks: a file that fits one worker's queue goes whole to the least loaded
+//! worker (both digests) while the next streams to another; a larger file's sha512 goes to the
+//! least loaded worker and its sha256 to another, so the two run side by side.
 
 use std::collections::HashMap;
 use std::io::{self, Read};
@@ -14,7 +15,10 @@ use sha2::{Digest, Sha256, Sha512};
 /// Bytes read and handed to the hashers at a time.
 pub const CHUNK_BYTES: usize = 1 << 20;
 /// Chunks queued per worker before the reader waits.
-const QUEUE_CHUNKS: usize = 16;
+const QUEUE_CHUNKS: usize = 64;
+/// Files up to this size are hashed whole by one worker (both digests), so that the queue holds
+/// all of one while the next streams to another worker; larger ones are split by digest.
+const WHOLE_FILE_BYTES: u64 = (QUEUE_CHUNKS * CHUNK_BYTES) as u64;
 /// sha512 costs about this many times sha256 per byte where the CPU has SHA-NI.
 const SHA512_WEIGHT: u64 = 2;
 
@@ -125,6 +129,8 @@ enum Hasher {
 enum Job {
     Start(usize, Algorithm),
     Data(usize, Algorithm, Arc<Vec<u8>>),
+    /// The next bytes for both digests of a file, on one worker.
+    Both(usize, Arc<Vec<u8>>),
     Done(usize, Algorithm),
 }
 
@@ -193,9 +199,15 @@ impl StreamHasher {
             worker.load += cost;
             index
         };
-        let b = pick(&mut self.workers, size.max(1) * SHA512_WEIGHT, None);
-        let other = (self.workers.len() > 1).then_some(b);
-        let a = pick(&mut self.workers, size.max(1), other);
+        let cost = size.max(1);
+        let (a, b) = if size <= WHOLE_FILE_BYTES || self.workers.len() == 1 {
+            // Small enough to queue whole: both digests on one worker, files side by side.
+            let w = pick(&mut self.workers, cost * (1 + SHA512_WEIGHT), None);
+            (w, w)
+        } else {
+            let b = pick(&mut self.workers, cost * SHA512_WEIGHT, None);
+            (pick(&mut self.workers, cost, Some(b)), b)
+        };
         self.assigned.push((a, b));
         self.send(a, Job::Start(id, Algorithm::Sha256));
         self.send(b, Job::Start(id, Algorithm::Sha512));
@@ -206,6 +218,9 @@ impl StreamHasher {
     pub fn feed(&self, id: usize, chunk: Vec<u8>) {
         let (a, b) = self.assigned[id];
         let chunk = Arc::new(chunk);
+        if a == b {
+            return self.send(a, Job::Both(id, chunk));
+        }
         self.send(a, Job::Data(id, Algorithm::Sha256, chunk.clone()));
         self.send(b, Job::Data(id, Algorithm::Sha512, chunk));
     }
@@ -255,6 +270,19 @@ impl StreamHasher {
     }
 }
 
+fn update(
+    open: &mut HashMap<(usize, Algorithm), Hasher>,
+    id: usize,
+    algorithm: Algorithm,
+    chunk: &[u8],
+) {
+    match open.get_mut(&(id, algorithm)) {
+        Some(Hasher::Sha256(h)) => h.update(chunk),
+        Some(Hasher::Sha512(h)) => h.update(chunk),
+        None => {}
+    }
+}
+
 fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algorithm, Vec<u8>)> {
     let mut open: HashMap<(usize, Algorithm), Hasher> = HashMap::new();
     let mut done = Vec::new();
@@ -268,10 +296,14 @@ fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algor
                 open.insert((id, algorithm), hasher);
             }
             Job::Data(id, algorithm, chunk) => {
-                match open.get_mut(&(id, algorithm)) {
-                    Some(Hasher::Sha256(h)) => h.update(chunk.as_slice()),
-                    Some(Hasher::Sha512(h)) => h.update(chunk.as_slice()),
-                    None => {}
+                update(&mut open, id, algorithm, &chunk);
+                if let Ok(buffer) = Arc::try_unwrap(chunk) {
+                    let _ = recycle.try_send(buffer);
+                }
+            }
+            Job::Both(id, chunk) => {
+                for algorithm in Algorithm::ALL {
+                    update(&mut open, id, algorithm, &chunk);
                 }
                 if let Ok(buffer) = Arc::try_unwrap(chunk) {
                     let _ = recycle.try_send(buffer);
