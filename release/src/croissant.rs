@@ -308,25 +308,23 @@ pub fn croissant(
             distribution.push(file_set(id, description, format, includes));
         }
     }
-    let mut record_sets = Vec::new();
-    if has(Layout::Labels) {
-        record_sets.push(json!({
-            "@type": "cr:RecordSet",
-            "@id": "labels",
-            "name": "labels",
-            "description": "One row per (label window, camera): the IMU-based traversability cost of the terrain under the robot and the image patch where a camera saw it (columns in schemas/labels.schema.json).",
-            "field": fields("labels", json!({"fileSet": {"@id": "labels-tables"}}), &columns(LABELS_SCHEMA)),
-        }));
-    }
-    if has(Layout::Pairs) {
-        record_sets.push(json!({
-            "@type": "cr:RecordSet",
-            "@id": "pairs",
-            "name": "pairs",
-            "description": "One row per RGB-IR pair (columns in schemas/pairs.schema.json).",
-            "field": fields("pairs", json!({"fileSet": {"@id": "pairs-tables"}}), &columns(PAIRS_SCHEMA)),
-        }));
-    }
+    let tables = [
+        (Layout::Labels, "labels", "labels-tables", LABELS_SCHEMA, "One row per (label window, camera): the IMU-based traversability cost of the terrain under the robot and the image patch where a camera saw it (columns in schemas/labels.schema.json)."),
+        (Layout::Pairs, "pairs", "pairs-tables", PAIRS_SCHEMA, "One row per RGB-IR pair (columns in schemas/pairs.schema.json)."),
+    ];
+    let mut record_sets: Vec<Value> = tables
+        .into_iter()
+        .filter(|t| has(t.0))
+        .map(|(_, id, file_set, schema, description)| {
+            json!({
+                "@type": "cr:RecordSet",
+                "@id": id,
+                "name": id,
+                "description": description,
+                "field": fields(id, json!({"fileSet": {"@id": file_set}}), &columns(schema)),
+            })
+        })
+        .collect();
     let mut meta_cols: Vec<Column> = vec![(
         "run_id".to_string(),
         "sc:Text",
