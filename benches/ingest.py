@@ -19,6 +19,7 @@ Needs the release binary (cargo build --release -p irispath-cli) and the peer ve
 import argparse
 import json
 import os
+import resource
 import pathlib
 import shutil
 import subprocess
@@ -162,19 +163,37 @@ def parallel(work, scale, args, results):
         results[f'parallel_{name}'] = {'file_bytes': size_of(path), 'one_thread_s': one, 'two_threads_s': two, 'speedup': one / two}
 
 
+def best_cpu(cmd, repeat):
+    """Least CPU time (user + system, from the child's rusage) over `repeat` runs, and the
+    output: steadier than wall time on a machine other work shares."""
+    best, out = None, None
+    for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        out = run(cmd).stdout
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        best = cpu if best is None else min(best, cpu)
+    return best, out
+
+
 def bz2_vs_rosbag_crate(work, scale, args, results):
     run(['cargo', 'build', '--release', '--quiet', '--manifest-path', str(PEER / 'Cargo.toml')])
     peer_bin = PEER / 'target' / 'release' / 'rosbag-peer'
     bz2 = synth(work / 'bz2.bag', 'ros1-bz2', 2.0 * scale)
     warm(bz2)
-    ours, out = best_time([str(BIN), '--threads', '1', 'inspect', '--verify', '--json', str(bz2)], args.repeat)
+    ours_cmd = [str(BIN), '--threads', '1', 'inspect', '--verify', '--json', str(bz2)]
+    ours, out = best_time(ours_cmd, args.repeat)
     report = json.loads(out)
     assert sum(t['decode_errors'] for t in report['topics']) == 0
     theirs, out2 = best_time([str(peer_bin), str(bz2)], args.repeat)
     assert int(out2.split()[0]) == report['message_count'], (out2, report['message_count'])
+    ours_cpu, _ = best_cpu(ours_cmd, args.repeat)
+    theirs_cpu, _ = best_cpu([str(peer_bin), str(bz2)], args.repeat)
     results['bz2_one_thread_vs_rosbag_crate'] = {
         'file_bytes': size_of(bz2), 'messages': report['message_count'],
         'irispath_s': ours, 'rosbag_crate_s': theirs, 'ratio_irispath_over_rosbag': ours / theirs,
+        'irispath_cpu_s': ours_cpu, 'rosbag_crate_cpu_s': theirs_cpu,
+        'cpu_ratio_irispath_over_rosbag': ours_cpu / theirs_cpu,
     }
 
 
