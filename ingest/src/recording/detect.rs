@@ -79,10 +79,7 @@ pub fn open_container(path: &Path, salvage: bool) -> Result<(Box<dyn Container>,
 
 /// Opens a path given by the user: a file, a ROS2 bag folder, or its metadata.yaml. A folder
 /// without metadata.yaml opens every recording file directly inside it, in name order.
-pub(super) fn open_path(
-    path: &Path,
-    salvage: bool,
-) -> Result<OpenedContainers> {
+pub(super) fn open_path(path: &Path, salvage: bool) -> Result<OpenedContainers> {
     if path.is_dir() {
         if path.join("metadata.yaml").is_file() {
             return Ok(open_folder(path, salvage)?.1);

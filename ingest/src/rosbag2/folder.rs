@@ -8,10 +8,7 @@ use crate::mcapfile::McapReader;
 use std::path::{Path, PathBuf};
 
 /// Opens every storage file a bag folder's metadata.yaml lists, in its order.
-pub fn open_folder(
-    dir: &Path,
-    salvage: bool,
-) -> Result<(BagMetadata, OpenedContainers)> {
+pub fn open_folder(dir: &Path, salvage: bool) -> Result<(BagMetadata, OpenedContainers)> {
     let meta_path = dir.join("metadata.yaml");
     let text = std::fs::read_to_string(&meta_path).map_err(|e| IngestError::io(&meta_path, e))?;
     let meta =
