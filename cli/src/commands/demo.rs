@@ -1,7 +1,8 @@
 //! `irispath demo`: synthesises a run and pushes it through every stage that exists: ingest
 //! (every recording format, fully verified), the run stages (check, sync, odometry), then the
 //! conversion to KITTI raw, KITTI odometry and nuScenes, each checked by its validator, then
-//! the RGB-IR pairs and the pseudo-labels with a summary per terrain.
+//! the RGB-IR pairs and the pseudo-labels with a summary per terrain, then the run as a
+//! BagIt + Croissant release with its archive, validated as a folder and as the archive.
 
 use crate::commands::synth::{parse_size, synthesise};
 use crate::exit;
@@ -219,6 +220,64 @@ fn labels_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
     Ok(pairs.pairs > 0 && summary.rows > 0)
 }
 
+/// The run built into a release (BagIt bag, Croissant card, pax archive) and that release
+/// validated twice: the bag folder and the archive, read as a stream.
+fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
+    use irispath_release::{build, BuildOptions, Quiet, ReleaseError};
+    use irispath_validate::release::{validate_release, ReleaseOptions};
+    println!("== release {}", manifest.display());
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let run_toml = std::fs::canonicalize(manifest)
+        .with_context(|| format!("resolving {}", manifest.display()))?;
+    // A JSON string is a TOML basic string.
+    let run_toml = serde_json::to_string(&run_toml.display().to_string())?;
+    let release_toml = out.join("release.toml");
+    std::fs::write(
+        &release_toml,
+        format!(
+            "runs = [{run_toml}]\n\n[release]\nname = \"irispath-demo\"\nversion = \"0.1.0\"\n\
+             description = \"The demo's synthetic run as a release\"\nlicense = \"CC-BY-4.0\"\n\
+             url = \"https://example.org/irispath-demo\"\n\
+             creators = [{{ name = \"irispath demo\", affiliation = \"irispath\" }}]\n\
+             date_published = 2026-12-16\ncitation = \"irispath demo release\"\n"
+        ),
+    )
+    .with_context(|| format!("writing {}", release_toml.display()))?;
+    let opts = BuildOptions {
+        manifest: release_toml,
+        out: out.join("dist"),
+    };
+    let summary = match build(&opts, &Quiet) {
+        Ok(s) => s,
+        Err(ReleaseError::Refused { path, problems }) => {
+            println!("{}: refused", path.display());
+            for p in problems {
+                println!("  {p}");
+            }
+            return Ok(false);
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let mut ok = true;
+    for part in &summary.parts {
+        println!(
+            "{}: {} payload files, {} bytes; archive {} ({} bytes, sha256 {})",
+            part.bag.display(),
+            part.files,
+            part.bytes,
+            part.archive.display(),
+            part.archive_bytes,
+            part.archive_sha256
+        );
+        for path in [&part.bag, &part.archive] {
+            let report = validate_release(std::slice::from_ref(path), &ReleaseOptions::default())?;
+            print!("{report}");
+            ok &= report.valid;
+        }
+    }
+    Ok(ok)
+}
+
 pub fn run(a: Args) -> anyhow::Result<u8> {
     if a.out.exists() {
         std::fs::remove_dir_all(&a.out).with_context(|| format!("clearing {}", a.out.display()))?;
@@ -228,7 +287,8 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
     let run_ok = run_stage(&manifest)?;
     let convert_ok = convert_stage(&manifest, &a.out.join("datasets"))?;
     let labels_ok = labels_stage(&manifest, &a.out)?;
-    let ok = !ingest_failed && run_ok && convert_ok && labels_ok;
+    let release_ok = release_stage(&manifest, &a.out.join("release"))?;
+    let ok = !ingest_failed && run_ok && convert_ok && labels_ok && release_ok;
     Ok(if ok {
         exit::SUCCESS
     } else {
