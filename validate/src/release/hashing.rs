@@ -10,7 +10,7 @@ use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use sha2::{Digest, Sha256, Sha512};
+use super::digest::{Sha256, Sha512};
 
 /// Bytes read and handed to the hashers at a time.
 pub const CHUNK_BYTES: usize = 1 << 20;
@@ -35,8 +35,8 @@ impl Digests {
     /// The digests of `bytes`.
     pub fn of(bytes: &[u8]) -> Self {
         Digests {
-            sha256: Sha256::digest(bytes).into(),
-            sha512: Sha512::digest(bytes).into(),
+            sha256: Sha256::digest(bytes),
+            sha512: Sha512::digest(bytes),
         }
     }
 
@@ -115,8 +115,8 @@ pub fn hash_reader(mut reader: impl Read) -> io::Result<(u64, Digests)> {
     Ok((
         total,
         Digests {
-            sha256: sha256.finalize().into(),
-            sha512: sha512.finalize().into(),
+            sha256: sha256.finalize(),
+            sha512: sha512.finalize(),
         },
     ))
 }

@@ -9,6 +9,7 @@
 mod archive;
 mod bagit;
 mod croissant;
+mod digest;
 mod folder;
 mod hashing;
 mod junit;
