@@ -99,17 +99,32 @@ pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8
     Ok(out)
 }
 
+/// The most capacity a bounded output may take: `limit + 1` bytes, so one byte past the limit
+/// shows that the data expands beyond it.
+fn capacity_limit(limit: u64) -> usize {
+    usize::try_from(limit.saturating_add(1)).unwrap_or(usize::MAX)
+}
+
+/// When `out` is full, doubles its capacity (at least 8 KiB, at most `cap_limit`); false when
+/// it is full at `cap_limit` already.
+fn grow_if_full(out: &mut Vec<u8>, cap_limit: usize) -> bool {
+    if out.len() == out.capacity() {
+        if out.len() >= cap_limit {
+            return false;
+        }
+        let want = (out.capacity().max(4096) * 2).min(cap_limit);
+        out.reserve_exact(want - out.len());
+    }
+    true
+}
+
 /// Reads to the end, growing `out` by doubling but never past `limit + 1` bytes of capacity
 /// (`read_to_end` would double past a claimed size).
 fn read_bounded(r: &mut dyn Read, out: &mut Vec<u8>, limit: u64) -> std::io::Result<()> {
-    let cap_limit = usize::try_from(limit.saturating_add(1)).unwrap_or(usize::MAX);
+    let cap_limit = capacity_limit(limit);
     loop {
-        if out.len() == out.capacity() {
-            if out.len() >= cap_limit {
-                return Ok(());
-            }
-            let want = (out.capacity().max(4096) * 2).min(cap_limit);
-            out.reserve_exact(want - out.len());
+        if !grow_if_full(out, cap_limit) {
+            return Ok(());
         }
         let len = out.len();
         let spare = out.capacity() - len;
@@ -132,16 +147,12 @@ fn read_bounded(r: &mut dyn Read, out: &mut Vec<u8>, limit: u64) -> std::io::Res
 /// Decompresses one bz2 stream straight into `out`'s spare capacity (no intermediate buffer,
 /// no zero-filling), growing it by doubling but never past `limit + 1` bytes of capacity.
 fn bz2_bounded(data: &[u8], out: &mut Vec<u8>, limit: u64) -> Result<(), String> {
-    let cap_limit = usize::try_from(limit.saturating_add(1)).unwrap_or(usize::MAX);
+    let cap_limit = capacity_limit(limit);
     let mut d = bzip2::Decompress::new(false);
     loop {
-        if out.len() == out.capacity() {
-            if out.len() >= cap_limit {
-                // More output than the limit allows: the caller reports the size.
-                return Ok(());
-            }
-            let want = (out.capacity().max(4096) * 2).min(cap_limit);
-            out.reserve_exact(want - out.len());
+        if !grow_if_full(out, cap_limit) {
+            // More output than the limit allows: the caller reports the size.
+            return Ok(());
         }
         let (read, written) = (d.total_in(), out.len());
         let rest = data.get(read as usize..).unwrap_or_default();
