@@ -589,7 +589,7 @@ fn nested_arrays_of_empty_types_are_bounded_in_total() {
     let e = decode(&s, &[], Encoding::Ros1).expect_err("too many");
     assert_eq!(
         e.to_string(),
-        "field b[0].c: at payload byte 0: expected at most 1048576 elements of empty types in one message, found an array of 1000000 after 1000000"
+        "field b: at payload byte 0: expected at most 65536 elements of empty types in one message, found an array of 1000000 after 0"
     );
     // Inside an element that takes bytes: such a type is not packed, so the bound holds.
     let text = "B[1000] b\n================\nMSG: fuzz/B\nuint8 x\nC[1000000] c\n================\nMSG: fuzz/C\n";
@@ -598,6 +598,25 @@ fn nested_arrays_of_empty_types_are_bounded_in_total() {
     let e = decode(&s, &[0; 1000], Encoding::Ros1).expect_err("too many");
     assert_eq!(
         e.to_string(),
-        "field b[1].c: at payload byte 2: expected at most 1048576 elements of empty types in one message, found an array of 1000000 after 1000000"
+        "field b[0].c: at payload byte 1: expected at most 65536 elements of empty types in one message, found an array of 1000000 after 0"
     );
+}
+
+/// The libFuzzer timeout of `ros1_decode` (`fuzz/corpus/ros1_decode/crash-empty-type-arrays-slow`):
+/// 1000 elements of 500 000 empty elements each stayed under the old bound of 2^20 for two
+/// elements, a million empty values decoded (1.3 s in the fuzz build); the bound of 2^16 refuses
+/// the first array.
+#[test]
+fn crash_empty_type_arrays_slow_is_refused_at_the_first_array() {
+    let text = "B[1000] b\n================\nMSG: fuzz/B\nuint8 x\nC[0500000] c\n================\nMSG: fuzz/C\n";
+    let s = compiled("fuzz/Root", text, Dialect::Ros1);
+    let e = decode(&s, &[0; 1000], Encoding::Ros1).expect_err("too many");
+    assert_eq!(
+        e.to_string(),
+        "field b[0].c: at payload byte 1: expected at most 65536 elements of empty types in one message, found an array of 500000 after 0"
+    );
+    // Below the bound, empty elements still decode.
+    let text = "B[2] b\n================\nMSG: fuzz/B\nuint8 x\nC[30000] c\n================\nMSG: fuzz/C\n";
+    let s = compiled("fuzz/Root", text, Dialect::Ros1);
+    decode(&s, &[0; 2], Encoding::Ros1).expect("60000 empty elements decode");
 }

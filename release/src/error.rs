@@ -14,6 +14,9 @@ pub enum ReleaseError {
         path: PathBuf,
         problems: Vec<Problem>,
     },
+    /// The parts given to a merge are not the whole of one sharded build; every problem.
+    #[error("the parts cannot be merged:\n{}", irispath_converters::problem::list(.problems))]
+    Parts { problems: Vec<Problem> },
     /// A run could not be built.
     #[error("run `{run}`: {source}")]
     Run {
@@ -43,6 +46,9 @@ impl ReleaseError {
 
     /// Whether the build was refused (exit code 4 in the CLI) rather than failed.
     pub fn is_refused(&self) -> bool {
-        matches!(self, ReleaseError::Refused { .. })
+        matches!(
+            self,
+            ReleaseError::Refused { .. } | ReleaseError::Parts { .. }
+        )
     }
 }

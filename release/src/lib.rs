@@ -8,6 +8,10 @@
 //! `SHA256SUMS` last: a killed build never leaves a DIST that looks complete, and a rerun
 //! starts from a clean staging folder. The same inputs and options give the same bytes with
 //! any number of threads.
+//!
+//! A release too large for one machine is built as shards ([`plan`], [`build_shard`]: each
+//! shard's runs staged into a part, see [`part`]) and merged ([`merge`]) by the same code that
+//! finishes a one-machine build, so the merged bags and archives are byte-identical to it.
 
 pub mod archive;
 pub mod bagit;
@@ -17,7 +21,9 @@ pub mod error;
 pub mod hash;
 pub mod manifest;
 pub mod names;
+pub mod part;
 pub mod payload;
+pub mod plan;
 pub mod progress;
 mod release_json;
 pub mod resolve;
@@ -124,6 +130,37 @@ fn open_runs(m: &ReleaseManifest, runs: &[resolve::ReleaseRun]) -> Result<Vec<Ru
     }
 }
 
+/// A fresh staging folder in `out` for the bag named `bag`.
+fn fresh_staging(out: &Path, bag: &str) -> Result<PathBuf, ReleaseError> {
+    std::fs::create_dir_all(out).map_err(ReleaseError::io(out))?;
+    let staging = out.join(format!(".{bag}.building"));
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    }
+    std::fs::create_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    Ok(staging)
+}
+
+/// Stages every run of `release_runs` (opened as `runs`) under `dir/run-NNNN`, in parallel.
+fn stage_runs(
+    m: &ReleaseManifest,
+    release_runs: &[resolve::ReleaseRun],
+    runs: &[Run],
+    dir: &Path,
+    progress: &dyn BuildProgress,
+) -> Result<Vec<stage::StagedRun>, ReleaseError> {
+    progress.step(&format!("building {} runs", runs.len()));
+    let base = m.base();
+    release_runs
+        .par_iter()
+        .zip(runs.par_iter())
+        .map(|(r, run)| {
+            let dir = part::run_dir_in(dir, r.index);
+            stage::stage_run(r, run, &m.layouts, &base, &dir, progress)
+        })
+        .collect()
+}
+
 /// Builds the release `opts.manifest` into `opts.out`.
 pub fn build(
     opts: &BuildOptions,
@@ -132,13 +169,147 @@ pub fn build(
     let m = ReleaseManifest::load(&opts.manifest).map_err(refused(&opts.manifest))?;
     let release_runs = resolve::resolve_runs(&m).map_err(refused(&m.path))?;
     let runs = open_runs(&m, &release_runs)?;
-    let out = &opts.out;
-    std::fs::create_dir_all(out).map_err(ReleaseError::io(out))?;
-    let staging = out.join(format!(".{}.building", m.bag_name()));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    let staging = fresh_staging(&opts.out, &m.bag_name())?;
+    let staged = stage_runs(&m, &release_runs, &runs, &staging, progress)?;
+    drop(runs);
+    assemble(
+        &m,
+        &staged,
+        &opts.out,
+        &staging,
+        payload::Placement::Move,
+        progress,
+    )
+}
+
+/// What `build_shard` wrote.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ShardSummary {
+    pub part: PathBuf,
+    pub shard: usize,
+    pub shards: usize,
+    /// The runs built (release position and id).
+    pub runs: Vec<(usize, String)>,
+    /// Bytes of their recordings.
+    pub recording_bytes: u64,
+}
+
+/// Builds shard `shard` of `shards` of the release `opts.manifest` into the part `opts.out`
+/// (written beside it under a temporary name, renamed when complete; an older part there is
+/// replaced). Every run's manifest is read (the plan needs their ids and sizes) but only the
+/// shard's runs are opened.
+pub fn build_shard(
+    opts: &BuildOptions,
+    shard: usize,
+    shards: usize,
+    progress: &dyn BuildProgress,
+) -> Result<ShardSummary, ReleaseError> {
+    let planned = plan::plan(&opts.manifest, shards)?;
+    if shard >= shards {
+        return Err(refused(&opts.manifest)(vec![Problem::new(
+            "--shard",
+            format!(
+                "a shard index from 0 to {} of {shards}, found {shard}",
+                shards - 1
+            ),
+        )]));
     }
-    std::fs::create_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    let m = &planned.manifest;
+    let release_toml = std::fs::read(&m.path).map_err(ReleaseError::io(&m.path))?;
+    let release_runs = plan::shard_runs(&planned, shard);
+    let runs = open_runs(m, &release_runs)?;
+    let building = plan::building_name(&opts.out);
+    if let Some(parent) = building.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(ReleaseError::io(parent))?;
+    }
+    if building.exists() {
+        std::fs::remove_dir_all(&building).map_err(ReleaseError::io(&building))?;
+    }
+    std::fs::create_dir_all(&building).map_err(ReleaseError::io(&building))?;
+    let staged = stage_runs(m, &release_runs, &runs, &building.join("runs"), progress)?;
+    drop(runs);
+    let part_runs = staged
+        .par_iter()
+        .map(part::part_run)
+        .collect::<Result<Vec<_>, _>>()?;
+    let record = part::PartRecord {
+        format: part::FORMAT.into(),
+        format_version: part::FORMAT_VERSION,
+        tool_version: env!("CARGO_PKG_VERSION").into(),
+        release: part::identity(&planned, &release_toml),
+        shard,
+        shards,
+        runs: part_runs,
+    };
+    part::write_record(&building, &record, &release_toml)?;
+    let out = &opts.out;
+    if out.exists() {
+        let aside = plan::building_name(out).with_extension("replaced");
+        if aside.exists() {
+            std::fs::remove_dir_all(&aside).map_err(ReleaseError::io(&aside))?;
+        }
+        std::fs::rename(out, &aside).map_err(ReleaseError::io(out))?;
+        std::fs::rename(&building, out).map_err(ReleaseError::io(&building))?;
+        std::fs::remove_dir_all(&aside).map_err(ReleaseError::io(&aside))?;
+    } else {
+        std::fs::rename(&building, out).map_err(ReleaseError::io(&building))?;
+    }
+    let s = &planned.plan.shards[shard];
+    Ok(ShardSummary {
+        part: out.clone(),
+        shard,
+        shards,
+        runs: s.runs.iter().map(|r| (r.index, r.id.clone())).collect(),
+        recording_bytes: s.bytes,
+    })
+}
+
+/// Merges the parts of a sharded build into `out`: the bags, archives and SHA256SUMS that
+/// `build` of the same release writes, byte for byte. Reads only the parts (their files are
+/// linked or copied into the bags, never moved: a refused or failed merge leaves them whole).
+/// A missing, duplicated or foreign part refuses the merge with every problem at once.
+pub fn merge(
+    parts: &[PathBuf],
+    out: &Path,
+    progress: &dyn BuildProgress,
+) -> Result<BuildSummary, ReleaseError> {
+    let mut problems = Vec::new();
+    let mut loaded = Vec::new();
+    for p in parts {
+        match part::load(p) {
+            Ok(l) => loaded.push(l),
+            Err(problem) => problems.push(problem),
+        }
+    }
+    if problems.is_empty() {
+        problems = part::check_set(&loaded);
+    }
+    if !problems.is_empty() {
+        return Err(ReleaseError::Parts { problems });
+    }
+    let m = part::manifest(&loaded[0])?;
+    let staged = part::staged_runs(&loaded)?;
+    let staging = fresh_staging(out, &m.bag_name())?;
+    assemble(
+        &m,
+        &staged,
+        out,
+        &staging,
+        payload::Placement::Keep,
+        progress,
+    )
+}
+
+/// Finishes a build from its staged runs (release order): the payload collected and checked,
+/// each part's bag hashed and archived in `staging`, then published into `out`.
+fn assemble(
+    m: &ReleaseManifest,
+    staged: &[stage::StagedRun],
+    out: &Path,
+    staging: &Path,
+    placement: payload::Placement,
+    progress: &dyn BuildProgress,
+) -> Result<BuildSummary, ReleaseError> {
     let started = std::time::Instant::now();
     let timing = |what: &str| {
         tracing::info!(
@@ -146,43 +317,32 @@ pub fn build(
             started.elapsed().as_secs_f64()
         )
     };
-    progress.step(&format!("building {} runs", runs.len()));
-    let base = m.base();
-    let staged: Vec<stage::StagedRun> = release_runs
-        .par_iter()
-        .zip(runs.par_iter())
-        .map(|(r, run)| {
-            let dir = staging.join(format!("run-{:04}", r.index));
-            stage::stage_run(r, run, &m.layouts, &base, &dir, progress)
-        })
-        .collect::<Result<_, _>>()?;
-    drop(runs);
-    timing("runs built");
-    let entries = payload::collect(&staged, &m)?;
-    let mut problems = payload::shared_file_conflicts(&entries, &staged)?;
+    let entries = payload::collect(staged, m)?;
+    let mut problems = payload::shared_file_conflicts(&entries, staged)?;
     let names: Vec<String> = entries.iter().map(|e| format!("data/{}", e.rel)).collect();
     problems.extend(names::check_paths(names.iter().map(String::as_str)));
     if !problems.is_empty() {
         problems.sort();
         problems.dedup();
-        let _ = std::fs::remove_dir_all(&staging);
+        let _ = std::fs::remove_dir_all(staging);
         return Err(refused(&m.path)(problems));
     }
-    let parts = payload::parts(&m, &staged, &entries);
+    let parts = payload::parts(m, staged, &entries);
     let uses = payload::file_uses(&parts, &entries);
-    let options_sha256 = release_json::options_sha256(&m);
+    let options_sha256 = release_json::options_sha256(m);
     progress.step("hashing and archiving");
     let built: Vec<(payload::Part, PathBuf, PathBuf, PartSummary)> = parts
         .par_iter()
         .map(|part| {
             build_part(
-                &m,
+                m,
                 part,
-                &staged,
+                staged,
                 &entries,
                 &uses,
-                &staging,
+                staging,
                 &options_sha256,
+                placement,
                 progress,
             )
             .map(|(bag, archive, s)| (part.clone(), bag, archive, s))
@@ -190,7 +350,7 @@ pub fn build(
         .collect::<Result<_, _>>()?;
     timing("bags hashed and archived");
     progress.step("publishing");
-    publish(out, &staging, built, &staged)
+    publish(out, staging, built, staged)
 }
 
 /// Builds one part in the staging folder: its bag and its archive.
@@ -203,12 +363,13 @@ fn build_part(
     uses: &std::collections::HashMap<PathBuf, usize>,
     staging: &Path,
     options_sha256: &str,
+    placement: payload::Placement,
     progress: &dyn BuildProgress,
 ) -> Result<(PathBuf, PathBuf, PartSummary), ReleaseError> {
     let bag_dir = staging.join("bags").join(&part.name);
     std::fs::create_dir_all(&bag_dir).map_err(ReleaseError::io(&bag_dir))?;
     let t0 = std::time::Instant::now();
-    let files = payload::materialize(part, entries, uses, &bag_dir)?;
+    let files = payload::materialize(part, entries, uses, &bag_dir, placement)?;
     progress.planned(2 * files.len() as u64);
     let t1 = std::time::Instant::now();
     let hashed = bagit::hash_payload(&files, progress)?;

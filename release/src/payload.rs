@@ -312,14 +312,25 @@ pub struct PayloadFile {
     pub path: PathBuf,
 }
 
-/// Writes the part's payload under `bag_dir/data/`: staged files are moved (copied when another
-/// part needs them too), made bytes written, nuScenes tables merged. Returns the payload files,
-/// sorted by name bytes.
+/// How staged files reach the bag.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Placement {
+    /// Moved (copied when another part needs them too): the staging folder is the build's own.
+    Move,
+    /// Hard-linked (copied across file systems): the staged files are the parts of a sharded
+    /// build, which a failed merge must leave intact for the next one.
+    Keep,
+}
+
+/// Writes the part's payload under `bag_dir/data/`: staged files are placed as `placement`
+/// says, made bytes written, nuScenes tables merged. Returns the payload files, sorted by name
+/// bytes.
 pub fn materialize(
     part: &Part,
     entries: &[Entry],
     uses: &HashMap<PathBuf, usize>,
     bag_dir: &Path,
+    placement: Placement,
 ) -> Result<Vec<PayloadFile>, ReleaseError> {
     let mut by_rel: BTreeMap<&str, Vec<&Entry>> = BTreeMap::new();
     for &i in &part.entries {
@@ -351,7 +362,11 @@ pub fn materialize(
                     std::fs::write(&dest, b.as_slice()).map_err(ReleaseError::io(&dest))?
                 }
                 Source::File(p) => {
-                    if uses.get(p).copied().unwrap_or(0) <= 1 {
+                    if placement == Placement::Keep {
+                        if std::fs::hard_link(p, &dest).is_err() {
+                            std::fs::copy(p, &dest).map_err(ReleaseError::io(p))?;
+                        }
+                    } else if uses.get(p).copied().unwrap_or(0) <= 1 {
                         std::fs::rename(p, &dest).map_err(ReleaseError::io(p))?;
                     } else {
                         std::fs::copy(p, &dest).map_err(ReleaseError::io(p))?;

@@ -51,7 +51,7 @@ pub fn release_json(
                 "release_index": s.run.index,
                 "kitti_drive": s.run.drive(),
                 "kitti_sequence": s.run.sequence(),
-                "manifest": crate::resolve::relative_name(&m.base(), &s.run.manifest),
+                "manifest": s.manifest_name,
                 "recordings": s.recordings,
                 "counts": s.counts,
             })

@@ -16,7 +16,7 @@ use irispath_converters::pairs::{
 };
 use irispath_converters::run::load_calibration;
 use irispath_converters::{Run, RunError};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -28,7 +28,7 @@ pub const LABELS_DIR: &str = "labels";
 pub const LABELS_TABLE: &str = "labels/part-0.parquet";
 
 /// One input recording file: its name relative to release.toml, size and SHA-256.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RecordingDigest {
     pub path: String,
     pub bytes: u64,
@@ -36,18 +36,18 @@ pub struct RecordingDigest {
 }
 
 /// What each stage of a run wrote.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct RunCounts {
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub convert: Option<ConvertSummary>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pairs: Option<PairsCounts>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub labels: Option<LabelCounts>,
 }
 
 /// The counts of `pairs` (its summary without the machine's paths).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PairsCounts {
     pub pairs: usize,
     pub left_out: usize,
@@ -55,7 +55,7 @@ pub struct PairsCounts {
 }
 
 /// The counts of `labels` (its summary without the machine's paths).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct LabelCounts {
     pub windows: usize,
     pub rows: usize,
@@ -90,6 +90,8 @@ impl From<LabelSummary> for LabelCounts {
 #[derive(Clone, Debug)]
 pub struct StagedRun {
     pub run: ReleaseRun,
+    /// The run.toml relative to release.toml (`/`-separated): how release.json names it.
+    pub manifest_name: String,
     pub id: String,
     /// The staging folder (CONVERT_DIR, PAIRS_DIR, LABELS_DIR under it).
     pub dir: PathBuf,
@@ -266,6 +268,7 @@ pub fn stage_run(
     };
     Ok(StagedRun {
         run: r.clone(),
+        manifest_name: relative_name(base, &r.manifest),
         id: run.id().to_string(),
         dir: dir.to_path_buf(),
         date: run

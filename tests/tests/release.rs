@@ -3,11 +3,14 @@
 //! tarfile with filter="data"), bdbag, mlcroissant (validate and load), DuckDB (Hive-partitioned
 //! Parquet), nuscenes-devkit (the merged dataroot) and pykitti (each drive and sequence); byte
 //! identical with 1 and 2 threads; split by run (zstd) and by layout; refused builds name the
-//! problem.
+//! problem; shards built apart and merged give the one-machine bytes, and merges of parts that
+//! are not one whole sharded build are refused naming the problem.
 
 use irispath_e2e::{peer, python, synth_run};
 use irispath_ingest::writer::OutputFormat;
-use irispath_release::{build, BuildOptions, BuildSummary, Quiet, ReleaseError};
+use irispath_release::{
+    build, build_shard, merge, BuildOptions, BuildSummary, Quiet, ReleaseError,
+};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::ffi::OsStr;
@@ -603,4 +606,215 @@ fn runs_of_one_date_with_different_calibrations_are_refused_naming_both() {
                 && p.message.contains("`synth-day-small`")),
         "{problems:?}"
     );
+}
+
+/// Builds every shard of `manifest` as a part under `parts/shard-K` (threads: 1, as a Slurm
+/// task with one CPU would).
+fn build_parts(manifest: &Path, parts: &Path, n: usize) -> Vec<PathBuf> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    (0..n)
+        .map(|k| {
+            let out = parts.join(format!("shard-{k}"));
+            let s = pool
+                .install(|| {
+                    build_shard(
+                        &BuildOptions {
+                            manifest: manifest.to_path_buf(),
+                            out: out.clone(),
+                        },
+                        k,
+                        n,
+                        &Quiet,
+                    )
+                })
+                .unwrap_or_else(|e| panic!("shard {k}/{n}: {e}"));
+            assert_eq!((s.shard, s.shards), (k, n));
+            assert!(out.join("part.json").is_file());
+            out
+        })
+        .collect()
+}
+
+fn assert_same_tree(a: &Path, b: &Path, what: &str) {
+    let (ta, tb) = (tree(a), tree(b));
+    assert_eq!(
+        ta.keys().collect::<Vec<_>>(),
+        tb.keys().collect::<Vec<_>>(),
+        "{what}: the same files"
+    );
+    for (k, v) in &ta {
+        assert!(
+            v == &tb[k],
+            "{what}: {k} differs from the one-machine build"
+        );
+    }
+}
+
+#[test]
+fn shards_merged_are_byte_identical_to_the_one_machine_build() {
+    let manifest = runs().dir.path().join("release.toml");
+    let one = built(1);
+    for n in [1usize, 3] {
+        let root = runs().dir.path().join(format!("sharded-{n}"));
+        let parts = build_parts(&manifest, &root.join("dist.parts"), n);
+        // Three shards of two runs of equal size: the first two get one run each, the last none
+        // (an empty part is valid).
+        let counts: Vec<usize> = parts
+            .iter()
+            .map(|p| {
+                let v: Value =
+                    serde_json::from_slice(&std::fs::read(p.join("part.json")).expect("part"))
+                        .expect("json");
+                v["runs"].as_array().map(Vec::len).unwrap_or(99)
+            })
+            .collect();
+        assert_eq!(counts.iter().sum::<usize>(), 2, "{counts:?}");
+        if n == 3 {
+            assert!(counts.contains(&0), "{counts:?}");
+        }
+        let mut reversed = parts.clone();
+        reversed.reverse();
+        let dist = root.join("dist");
+        let s = merge(&reversed, &dist, &Quiet).expect("merge");
+        assert_eq!(s.parts.len(), 1);
+        assert_same_tree(&one.dist, &dist, &format!("{n} shards merged"));
+        // The parts are left whole: a second merge gives the same bytes again.
+        let again = root.join("dist-again");
+        merge(&parts, &again, &Quiet).expect("second merge");
+        assert_same_tree(&one.dist, &again, &format!("{n} shards merged again"));
+    }
+}
+
+#[test]
+fn a_split_zstd_release_merges_to_the_same_bytes() {
+    let manifest = release_toml(
+        "release-run-sharded.toml",
+        BOTH_RUNS,
+        "[archive]\nsplit = \"run\"\ncompression = \"zstd\"\n",
+    );
+    let root = runs().dir.path().join("sharded-split");
+    let one = root.join("one");
+    build_with(&manifest, &one, 2).expect("one-machine build");
+    let parts = build_parts(&manifest, &root.join("dist.parts"), 2);
+    let dist = root.join("dist");
+    let s = merge(&parts, &dist, &Quiet).expect("merge");
+    assert_eq!(s.parts.len(), 2);
+    assert_same_tree(&one, &dist, "split by run, 2 shards");
+}
+
+fn merge_refused(parts: &[PathBuf], dist: &Path) -> Vec<String> {
+    match merge(parts, dist, &Quiet) {
+        Err(ReleaseError::Parts { problems }) => {
+            assert!(
+                !dist.join("SHA256SUMS").exists(),
+                "a refused merge leaves nothing that looks complete"
+            );
+            problems.iter().map(|p| p.to_string()).collect()
+        }
+        Err(e) => panic!("a refused merge expected, failed: {e}"),
+        Ok(_) => panic!("a refused merge expected, merged {parts:?}"),
+    }
+}
+
+#[test]
+fn merges_of_parts_that_are_not_one_whole_build_are_refused() {
+    let manifest = runs().dir.path().join("release.toml");
+    let _ = built(1);
+    let root = runs().dir.path().join("refused-merges");
+    let parts = build_parts(&manifest, &root.join("dist.parts"), 2);
+    let dist = root.join("dist");
+    let one = |text: &[String], what: &str| {
+        assert_eq!(text.len(), 1, "{what}: {text:?}");
+        text[0].clone()
+    };
+
+    let missing = one(&merge_refused(&parts[..1], &dist), "missing");
+    assert!(
+        missing.contains("shard 1/2 is not given") && missing.contains("synth-night"),
+        "{missing}"
+    );
+
+    let twice = one(
+        &merge_refused(
+            &[parts[0].clone(), parts[1].clone(), parts[1].clone()],
+            &dist,
+        ),
+        "twice",
+    );
+    assert!(twice.contains("given twice (shard 1/2)"), "{twice}");
+
+    // A copy of shard 1 under another name: the same shard twice.
+    let copy = root.join("copy-of-1");
+    copy_tree(&parts[1], &copy);
+    let dup = one(
+        &merge_refused(&[parts[0].clone(), parts[1].clone(), copy.clone()], &dist),
+        "duplicate",
+    );
+    assert!(dup.contains("shard 1/2 is also"), "{dup}");
+
+    // Shard 1 of another release (another version) and shard 1 of a plan of 3.
+    let other = release_toml("release-other.toml", BOTH_RUNS, "");
+    let text = std::fs::read_to_string(&other)
+        .expect("toml")
+        .replace("version = \"1.0.0\"", "version = \"1.0.1\"");
+    std::fs::write(&other, text).expect("write");
+    let foreign = build_parts(&other, &root.join("other.parts"), 2);
+    let f = one(
+        &merge_refused(&[parts[0].clone(), foreign[1].clone()], &dist),
+        "foreign",
+    );
+    assert!(
+        f.contains("a part of the same release") && f.contains("irispath-test-1.0.1"),
+        "{f}"
+    );
+    let three = build_parts(&manifest, &root.join("three.parts"), 3);
+    let t = one(
+        &merge_refused(&[parts[0].clone(), three[1].clone()], &dist),
+        "other plan",
+    );
+    assert!(
+        t.contains("a plan of 2 shards") && t.contains("shard 1/3"),
+        "{t}"
+    );
+
+    // What a killed shard build leaves: its folder without part.json.
+    let killed = root.join("killed");
+    copy_tree(&parts[1], &killed);
+    std::fs::remove_file(killed.join("part.json")).expect("rm");
+    let k = one(&merge_refused(&[parts[0].clone(), killed], &dist), "killed");
+    assert!(k.contains("has no part.json"), "{k}");
+
+    // A part that lost a file after it was built.
+    let damaged = root.join("damaged");
+    copy_tree(&parts[0], &damaged);
+    let gone = damaged.join("runs/run-0000/labels/part-0.parquet");
+    std::fs::remove_file(&gone).expect("rm");
+    let d = one(
+        &merge_refused(&[damaged, parts[1].clone()], &dist),
+        "damaged",
+    );
+    assert!(
+        d.contains(&gone.display().to_string()) && d.contains("missing"),
+        "{d}"
+    );
+
+    // After all of these, the right parts still merge.
+    merge(&parts, &dist, &Quiet).expect("merge");
+    assert_same_tree(&built(1).dist, &dist, "after refused merges");
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("mkdir");
+    for e in std::fs::read_dir(from).expect("read_dir") {
+        let e = e.expect("entry");
+        let dest = to.join(e.file_name());
+        if e.path().is_dir() {
+            copy_tree(&e.path(), &dest);
+        } else {
+            std::fs::copy(e.path(), &dest).expect("copy");
+        }
+    }
 }

@@ -221,9 +221,10 @@ fn labels_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
 }
 
 /// The run built into a release (BagIt bag, Croissant card, pax archive) and that release
-/// validated twice: the bag folder and the archive, read as a stream.
+/// validated twice: the bag folder and the archive, read as a stream; then built again as two
+/// shards (the second empty) and merged, which must give the same archives.
 fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
-    use irispath_release::{build, BuildOptions, Quiet, ReleaseError};
+    use irispath_release::{build, build_shard, merge, BuildOptions, Quiet, ReleaseError};
     use irispath_validate::release::{validate_release, ReleaseOptions};
     println!("== release {}", manifest.display());
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -275,7 +276,34 @@ fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
             ok &= report.valid;
         }
     }
-    Ok(ok)
+    let parts: Vec<std::path::PathBuf> = (0..2)
+        .map(|k| {
+            let part = out.join(format!("dist.parts/shard-{k}"));
+            build_shard(
+                &BuildOptions {
+                    manifest: opts.manifest.clone(),
+                    out: part.clone(),
+                },
+                k,
+                2,
+                &Quiet,
+            )
+            .map(|_| part)
+        })
+        .collect::<Result<_, _>>()?;
+    let merged = merge(&parts, &out.join("dist-sharded"), &Quiet)?;
+    let read = |p: &Path| std::fs::read(p).with_context(|| format!("reading {}", p.display()));
+    let same = read(&summary.sha256sums)? == read(&merged.sha256sums)?;
+    println!(
+        "{}: the release as 2 shards merged, archives {} the one-process build's",
+        merged.sha256sums.display(),
+        if same {
+            "identical to"
+        } else {
+            "DIFFERENT from"
+        }
+    );
+    Ok(ok && same)
 }
 
 pub fn run(a: Args) -> anyhow::Result<u8> {

@@ -1,24 +1,59 @@
 //! `irispath release build RELEASE.toml -o DIST`: the runs of a release built into one BagIt
-//! bag (or one per part) with a Croissant card and deterministic archives.
+//! bag (or one per part) with a Croissant card and deterministic archives; `release plan`,
+//! `release build --shard K/N` and `release merge` build the same release as shards.
 
 use crate::exit;
 use indicatif::ProgressBar;
-use irispath_release::{build, BuildOptions, BuildProgress, ReleaseError};
+use irispath_release::{
+    build, build_shard, merge, plan, BuildOptions, BuildProgress, ReleaseError,
+};
 use std::path::PathBuf;
 
 #[derive(clap::Subcommand)]
 pub enum Action {
-    /// Build every run of RELEASE.toml and merge them into a BagIt bag with a Croissant card, pax archives and SHA256SUMS.
+    /// Build every run of RELEASE.toml and merge them into a BagIt bag with a Croissant card, pax archives and SHA256SUMS (or, with --shard K/N, one shard's runs into a part for `release merge`).
     Build(BuildArgs),
+    /// Assign the runs of RELEASE.toml to N shards, balanced by the bytes of their recordings.
+    Plan(PlanArgs),
+    /// Merge the parts of every shard into the release `release build` writes, byte for byte.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args)]
+pub struct PlanArgs {
+    /// The release manifest (release.toml).
+    pub manifest: PathBuf,
+    /// Number of shards.
+    #[arg(long)]
+    pub shards: usize,
+    /// `{"shards": [{"index", "bytes", "runs": [{"id", "run_toml", "bytes"}]}]}` instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// The parts (folders written by `release build --shard K/N`), every shard once.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Output folder, as for `release build`.
+    #[arg(short = 'o', long)]
+    pub out: PathBuf,
+    /// One JSON summary instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args)]
 pub struct BuildArgs {
     /// The release manifest (release.toml).
     pub manifest: PathBuf,
-    /// Output folder: DIST/<name>-<version>/, its archive and DIST/SHA256SUMS.
+    /// Output folder: DIST/<name>-<version>/, its archive and DIST/SHA256SUMS (with --shard: the part).
     #[arg(short = 'o', long)]
     pub out: PathBuf,
+    /// Build only shard K of N (0-based, as `release plan --shards N` assigns) into the part OUT.
+    #[arg(long, value_name = "K/N", value_parser = plan::parse_shard)]
+    pub shard: Option<(usize, usize)>,
     /// One JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
@@ -39,42 +74,157 @@ impl BuildProgress for Bar {
     }
 }
 
-pub fn run(action: Action) -> anyhow::Result<u8> {
-    let Action::Build(a) = action;
+fn bar() -> ProgressBar {
     let bar = crate::progress::bar("release", 0);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
         "{prefix:>10} [{bar:40}] {pos}/{len} files {elapsed} {msg}",
     ) {
         bar.set_style(style.progress_chars("=> "));
     }
+    bar
+}
+
+/// A refused build or merge: its problems on stdout, exit 4 (like `run check`).
+fn print_refusal(e: &ReleaseError, json: bool) -> anyhow::Result<Option<u8>> {
+    let (what, problems) = match e {
+        ReleaseError::Refused { path, problems } => (path.display().to_string(), problems),
+        ReleaseError::Parts { problems } => ("the parts".to_string(), problems),
+        _ => return Ok(None),
+    };
+    if json {
+        let doc = match e {
+            ReleaseError::Refused { path, .. } => {
+                serde_json::json!({"manifest": path, "refused": true, "problems": problems})
+            }
+            _ => serde_json::json!({"refused": true, "problems": problems}),
+        };
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        println!("{what}: refused, {} problem(s)", problems.len());
+        for p in problems {
+            println!("  {p}");
+        }
+    }
+    Ok(Some(exit::VERIFY_FAILED))
+}
+
+pub fn run(action: Action) -> anyhow::Result<u8> {
+    match action {
+        Action::Build(a) => match a.shard {
+            Some((k, n)) => run_shard(a, k, n),
+            None => run_build(a),
+        },
+        Action::Plan(a) => run_plan(a),
+        Action::Merge(a) => run_merge(a),
+    }
+}
+
+fn run_plan(a: PlanArgs) -> anyhow::Result<u8> {
+    let planned = match plan::plan(&a.manifest, a.shards) {
+        Ok(p) => p,
+        Err(e) => match print_refusal(&e, a.json)? {
+            Some(code) => return Ok(code),
+            None => return Err(e.into()),
+        },
+    };
+    if a.json {
+        let shards: Vec<serde_json::Value> = planned
+            .plan
+            .shards
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "index": s.index,
+                    "bytes": s.bytes,
+                    "runs": s.runs.iter().map(|r| serde_json::json!({"id": r.id, "run_toml": r.run_toml, "bytes": r.bytes})).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "shards": shards }))?
+        );
+    } else {
+        let n = planned.plan.shards.len();
+        for s in &planned.plan.shards {
+            println!(
+                "shard {}/{n}: {} run(s), {} bytes",
+                s.index,
+                s.runs.len(),
+                s.bytes
+            );
+            for r in &s.runs {
+                println!("  {} {} ({} bytes)", r.id, r.run_toml, r.bytes);
+            }
+        }
+    }
+    Ok(exit::SUCCESS)
+}
+
+fn run_shard(a: BuildArgs, k: usize, n: usize) -> anyhow::Result<u8> {
+    let bar = bar();
+    let opts = BuildOptions {
+        manifest: a.manifest.clone(),
+        out: a.out.clone(),
+    };
+    let result = build_shard(&opts, k, n, &Bar(bar.clone()));
+    bar.finish_and_clear();
+    let summary = match result {
+        Ok(s) => s,
+        Err(e) => match print_refusal(&e, a.json)? {
+            Some(code) => return Ok(code),
+            None => return Err(e.into()),
+        },
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        let ids: Vec<&str> = summary.runs.iter().map(|(_, id)| id.as_str()).collect();
+        println!(
+            "{}: shard {k}/{n}, {} run(s){}{}, {} recording bytes",
+            summary.part.display(),
+            ids.len(),
+            if ids.is_empty() { "" } else { ": " },
+            ids.join(", "),
+            summary.recording_bytes
+        );
+    }
+    Ok(exit::SUCCESS)
+}
+
+fn run_merge(a: MergeArgs) -> anyhow::Result<u8> {
+    let bar = bar();
+    let result = merge(&a.parts, &a.out, &Bar(bar.clone()));
+    bar.finish_and_clear();
+    match result {
+        Ok(s) => print_summary(&s, a.json),
+        Err(e) => match print_refusal(&e, a.json)? {
+            Some(code) => Ok(code),
+            None => Err(e.into()),
+        },
+    }
+}
+
+fn run_build(a: BuildArgs) -> anyhow::Result<u8> {
+    let bar = bar();
     let opts = BuildOptions {
         manifest: a.manifest.clone(),
         out: a.out.clone(),
     };
     let result = build(&opts, &Bar(bar.clone()));
     bar.finish_and_clear();
-    let summary = match result {
-        Ok(s) => s,
-        Err(ReleaseError::Refused { path, problems }) => {
-            if a.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(
-                        &serde_json::json!({"manifest": path, "refused": true, "problems": problems})
-                    )?
-                );
-            } else {
-                println!("{}: refused, {} problem(s)", path.display(), problems.len());
-                for p in &problems {
-                    println!("  {p}");
-                }
-            }
-            return Ok(exit::VERIFY_FAILED);
-        }
-        Err(e) => return Err(e.into()),
-    };
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+    match result {
+        Ok(s) => print_summary(&s, a.json),
+        Err(e) => match print_refusal(&e, a.json)? {
+            Some(code) => Ok(code),
+            None => Err(e.into()),
+        },
+    }
+}
+
+fn print_summary(summary: &irispath_release::BuildSummary, json: bool) -> anyhow::Result<u8> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(summary)?);
     } else {
         for p in &summary.parts {
             println!(

@@ -103,7 +103,7 @@ impl Progress for Silent {
 }
 
 /// What was written.
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ConvertSummary {
     /// KITTI frames written (raw and odometry share them).
     pub kitti_frames: usize,

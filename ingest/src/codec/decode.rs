@@ -47,8 +47,10 @@ impl DecodeError {
 }
 
 /// Arrays of zero-size elements are capped (all of them in one message together) so a corrupt
-/// length or a definition nesting fixed arrays of empty types cannot spin for ever.
-const MAX_EMPTY_ELEMENTS: usize = 1 << 20;
+/// length or a definition nesting fixed arrays of empty types cannot spin for ever. 2^16: a
+/// 2^20 cap let one message decode a million empty values (1.3 s in the fuzz build, a libFuzzer
+/// timeout under load: `ingest/tests/damaged.rs`, `fuzz/corpus/ros1_decode/crash-empty-type-arrays-slow`).
+const MAX_EMPTY_ELEMENTS: usize = 1 << 16;
 
 /// Decodes a whole payload. CDR payloads start with their encapsulation header.
 pub fn decode<'a>(
