@@ -130,14 +130,18 @@ fn open_runs(m: &ReleaseManifest, runs: &[resolve::ReleaseRun]) -> Result<Vec<Ru
     }
 }
 
+/// `dir` empty: what an earlier, killed build left there removed first.
+fn fresh_dir(dir: &Path) -> Result<(), ReleaseError> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(ReleaseError::io(dir))?;
+    }
+    std::fs::create_dir_all(dir).map_err(ReleaseError::io(dir))
+}
+
 /// A fresh staging folder in `out` for the bag named `bag`.
 fn fresh_staging(out: &Path, bag: &str) -> Result<PathBuf, ReleaseError> {
-    std::fs::create_dir_all(out).map_err(ReleaseError::io(out))?;
     let staging = out.join(format!(".{bag}.building"));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
-    }
-    std::fs::create_dir_all(&staging).map_err(ReleaseError::io(&staging))?;
+    fresh_dir(&staging)?;
     Ok(staging)
 }
 
@@ -218,14 +222,8 @@ pub fn build_shard(
     let release_toml = std::fs::read(&m.path).map_err(ReleaseError::io(&m.path))?;
     let release_runs = plan::shard_runs(&planned, shard);
     let runs = open_runs(m, &release_runs)?;
-    let building = plan::building_name(&opts.out);
-    if let Some(parent) = building.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(ReleaseError::io(parent))?;
-    }
-    if building.exists() {
-        std::fs::remove_dir_all(&building).map_err(ReleaseError::io(&building))?;
-    }
-    std::fs::create_dir_all(&building).map_err(ReleaseError::io(&building))?;
+    let building = part::building_path(&opts.out);
+    fresh_dir(&building)?;
     let staged = stage_runs(m, &release_runs, &runs, &building.join("runs"), progress)?;
     drop(runs);
     let part_runs = staged
@@ -244,7 +242,7 @@ pub fn build_shard(
     part::write_record(&building, &record, &release_toml)?;
     let out = &opts.out;
     if out.exists() {
-        let aside = plan::building_name(out).with_extension("replaced");
+        let aside = part::building_path(out).with_extension("replaced");
         if aside.exists() {
             std::fs::remove_dir_all(&aside).map_err(ReleaseError::io(&aside))?;
         }

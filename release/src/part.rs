@@ -124,6 +124,16 @@ pub fn run_dir_in(dir: &Path, index: usize) -> PathBuf {
     dir.join(format!("run-{index:04}"))
 }
 
+/// Where a part is written while it is built: `.NAME.building` beside it, renamed into place
+/// when complete.
+pub fn building_path(part: &Path) -> PathBuf {
+    let name = part
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "part".into());
+    part.with_file_name(format!(".{name}.building"))
+}
+
 /// The release identity of a plan.
 pub fn identity(p: &PlannedRelease, release_toml: &[u8]) -> ReleaseIdentity {
     ReleaseIdentity::new(

@@ -9,7 +9,7 @@ use crate::resolve::{relative_name, resolve_runs, ReleaseRun};
 use irispath_converters::run::RunManifest;
 use irispath_converters::Problem;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The most shards a plan may have (an array job larger than this is a typo).
 pub const MAX_SHARDS: usize = 100_000;
@@ -189,15 +189,6 @@ pub fn shard_runs(p: &PlannedRelease, k: usize) -> Vec<ReleaseRun> {
         .iter()
         .map(|r| p.runs[r.index].clone())
         .collect()
-}
-
-/// Where a part is written while it is built (beside it, renamed into place when complete).
-pub fn building_name(part: &Path) -> PathBuf {
-    let name = part
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "part".into());
-    part.with_file_name(format!(".{name}.building"))
 }
 
 #[cfg(test)]
