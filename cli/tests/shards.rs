@@ -1,17 +1,18 @@
-//! A sharded release on a real Slurm cluster (one node on localhost, started by the test):
-//! `scripts/slurm/submit.sh` submits three shards as an array job and a merge waiting on it;
-//! one shard is killed, which leaves the merge waiting and no DIST; `submit.sh --array=1`
-//! rebuilds that shard, cancels the waiting merge and merges into the bytes `release build`
-//! writes on one machine. Also `release plan --json` and refused merges through the CLI.
+//! Sharded releases through the CLI. `release plan --json`; a shard build killed with SIGKILL
+//! leaves no part (and an older part whole), and a rerun completes it; and the whole thing on a
+//! real Slurm cluster (one node on localhost, started by the test): `scripts/slurm/submit.sh`
+//! submits three shards as an array job and a merge waiting on it; one shard is killed, which
+//! leaves the merge waiting and no DIST; `submit.sh --array=1` rebuilds that shard, cancels the
+//! waiting merge and merges into the bytes `release build` writes on one machine.
 //!
-//! Needs root (apt installs slurmctld, slurmd, slurm-client and munge when they are missing).
-//! Skipped where Slurm cannot start, except with CI=true, where that fails the test.
+//! The Slurm test needs root (apt installs slurmctld, slurmd, slurm-client and munge when they
+//! are missing). It is skipped where Slurm cannot start, except with CI=true, where that fails.
 
-#[path = "slurm/cluster.rs"]
-mod cluster;
+#[path = "shards/slurm_cluster.rs"]
+mod slurm_cluster;
 
-use cluster::Cluster;
 use serde_json::Value;
+use slurm_cluster::Cluster;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -140,6 +141,137 @@ fn plan_json_assigns_every_run_once_and_gives_empty_shards_beyond_the_runs() {
     let (code, out, _) = irispath(&["release", "plan", &m, "--shards", "0"], dir.path());
     assert_eq!(code, 4);
     assert!(out.contains("--shards") && out.contains("from 1"), "{out}");
+}
+
+/// Waits for `cond` (polling every 2 ms) up to `limit`.
+fn poll(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
+    let start = std::time::Instant::now();
+    while start.elapsed() < limit {
+        if cond() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    false
+}
+
+#[test]
+fn a_killed_shard_build_leaves_no_part_and_a_rerun_completes_it() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = dir.path();
+    let m = release(w).display().to_string();
+    let one = w.join("one");
+    let (code, _, err) = irispath(
+        &["release", "build", &m, "-o", &one.display().to_string()],
+        w,
+    );
+    assert_eq!(code, 0, "{err}");
+    let parts = w.join("dist.parts");
+    let part = |k: usize| parts.join(format!("shard-{k}"));
+    for k in 0..2 {
+        let (code, _, err) = irispath(
+            &[
+                "release",
+                "build",
+                &m,
+                "--shard",
+                &format!("{k}/2"),
+                "-o",
+                &part(k).display().to_string(),
+            ],
+            w,
+        );
+        assert_eq!(code, 0, "{err}");
+    }
+    let old_record = std::fs::read(part(0).join("part.json")).expect("part.json");
+    // Rebuild shard 0 over the complete part and kill it just before its part.json is written:
+    // a FIFO at that name blocks the write (no reader comes), so the kill lands there for sure.
+    let building = parts.join(".shard-0.building");
+    let mut child = Command::new(BIN)
+        .args([
+            "--threads",
+            "1",
+            "release",
+            "build",
+            &m,
+            "--shard",
+            "0/2",
+            "-o",
+        ])
+        .arg(part(0))
+        .current_dir(w)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let fifo = building.join("part.json");
+    assert!(
+        poll(Duration::from_secs(60), || building.join("runs").is_dir()),
+        "the build stages its runs under {}",
+        building.display()
+    );
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success(), "mkfifo before the build reaches part.json");
+    // The build blocks opening the FIFO once the runs are staged (the folder is still then).
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        child.try_wait().expect("wait").is_none(),
+        "blocked at part.json"
+    );
+    child.kill().expect("kill");
+    child.wait().expect("reaped");
+    std::fs::remove_file(&fifo).expect("rm fifo");
+    // The older part is untouched, and nothing but the building folder was added.
+    assert_eq!(
+        std::fs::read(part(0).join("part.json")).expect("old part"),
+        old_record
+    );
+    assert!(building.is_dir() && !building.join("part.json").exists());
+    // A merge given the building folder refuses it as no part.
+    let b = building.display().to_string();
+    let dist = w.join("dist").display().to_string();
+    let (code, out, _) = irispath(
+        &[
+            "release",
+            "merge",
+            &b,
+            &part(1).display().to_string(),
+            "-o",
+            &dist,
+        ],
+        w,
+    );
+    assert_eq!(code, 4, "{out}");
+    assert!(out.contains("has no part.json"), "{out}");
+    assert!(!w.join("dist/SHA256SUMS").exists());
+    // A rerun completes it, leaves no building folder, and the merge gives the one-machine bytes.
+    let (code, _, err) = irispath(
+        &[
+            "release",
+            "build",
+            &m,
+            "--shard",
+            "0/2",
+            "-o",
+            &part(0).display().to_string(),
+        ],
+        w,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(!building.exists());
+    let (code, _, err) = irispath(
+        &[
+            "release",
+            "merge",
+            &part(0).display().to_string(),
+            &part(1).display().to_string(),
+            "-o",
+            &dist,
+        ],
+        w,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_same_tree(&one, &w.join("dist"));
 }
 
 #[test]
