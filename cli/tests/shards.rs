@@ -300,12 +300,17 @@ fn shards_on_slurm_merge_to_the_one_machine_release() {
     // The binary the jobs run: it kills itself as shard 1 while the flag file exists.
     let flag = w.join("kill-shard-1");
     std::fs::write(&flag, "").expect("flag");
+    // Shard 0 waits while this file exists: the array is certainly still running while the
+    // test submits again.
+    let hold = w.join("hold-shard-0");
+    std::fs::write(&hold, "").expect("hold");
     let wrapper = w.join("irispath-flaky");
     std::fs::write(
         &wrapper,
         format!(
-            "#!/bin/bash\nfor a in \"$@\"; do if [ \"$a\" = 1/3 ] && [ -e '{}' ]; then echo 'shard 1 killed on purpose' >&2; kill -9 $$; fi; done\nexec '{BIN}' \"$@\"\n",
-            flag.display()
+            "#!/bin/bash\nfor a in \"$@\"; do\n  if [ \"$a\" = 1/3 ] && [ -e '{}' ]; then echo 'shard 1 killed on purpose' >&2; kill -9 $$; fi\n  if [ \"$a\" = 0/3 ]; then while [ -e '{}' ]; do sleep 0.1; done; fi\ndone\nexec '{BIN}' \"$@\"\n",
+            flag.display(),
+            hold.display()
         ),
     )
     .expect("wrapper");
@@ -352,6 +357,19 @@ fn shards_on_slurm_merge_to_the_one_machine_release() {
 
     let first = submit_with(&[]);
     let merge1 = job(&first, "merge: job");
+    // A second submission while the array runs would build shards twice at once: refused.
+    let again = Command::new("bash")
+        .env("SLURM_CONF", &conf)
+        .arg(&submit)
+        .args(["../release.toml", "3", "../out/dist", "--array=1"])
+        .env("IRISPATH", &wrapper)
+        .current_dir(&elsewhere)
+        .output()
+        .expect("submit.sh");
+    assert_eq!(again.status.code(), Some(3));
+    let why = String::from_utf8_lossy(&again.stderr);
+    assert!(why.contains("still has shards queued or running"), "{why}");
+    std::fs::remove_file(&hold).expect("rm hold");
     // Shards 0 and 2 finish, shard 1 is killed: the merge waits on a dependency that can never
     // be satisfied, and nothing that looks like a release exists.
     cluster

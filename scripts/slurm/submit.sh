@@ -44,6 +44,17 @@ irispath=$(abs "$irispath")
   echo "$0: $release: the plan is refused (see above)" >&2; exit 4; }
 
 mkdir -p "$parts/logs"
+# Two builds of one shard at once would share its building folder: refuse while an earlier
+# array of this DIST still has tasks queued or running.
+if [ -f "$parts/arrays" ]; then
+  while read -r old_array; do
+    if [ -n "$(squeue -h -r -j "$old_array" -o %i 2>/dev/null || true)" ]; then
+      echo "$0: array job $old_array of $dist still has shards queued or running;" \
+        "wait for it or scancel $old_array first" >&2
+      exit 3
+    fi
+  done < "$parts/arrays"
+fi
 if [ -z "$array" ]; then
   array="0-$((shards - 1))"
 elif [ -f "$parts/merge.jobid" ]; then
