@@ -18,11 +18,10 @@ Inputs: R synthetic runs (`irispath synth`, ROS1 uncompressed, alternately day a
 """
 import argparse
 import pathlib
-import resource
 import shutil
-import subprocess
 import tempfile
-import time
+
+from benchlib import du, run, timed
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -36,29 +35,6 @@ url = "https://example.org/bench"
 creators = [{{ name = "bench", affiliation = "bench" }}]
 date_published = 2026-12-16
 '''
-
-
-def run(cmd, **kw):
-    subprocess.run([str(c) for c in cmd], check=True, stdout=subprocess.DEVNULL, **kw)
-
-
-def timed(fn, repeat):
-    """Best wall time and best CPU time (user + system of the child processes)."""
-    best, best_cpu = None, None
-    for _ in range(repeat):
-        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t0 = time.perf_counter()
-        fn()
-        dt = time.perf_counter() - t0
-        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-        best = dt if best is None else min(best, dt)
-        best_cpu = cpu if best_cpu is None else min(best_cpu, cpu)
-    return best, best_cpu
-
-
-def du(path):
-    return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file())
 
 
 def main():

@@ -318,23 +318,26 @@ fn shards_on_slurm_merge_to_the_one_machine_release() {
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).expect("chmod");
     }
-    let submit = repo().join("scripts/slurm/submit.sh");
+    let submit_sh = repo().join("scripts/slurm/submit.sh");
     let dist = w.join("out/dist");
     let parts = w.join("out/dist.parts");
     // Run from another folder: submit.sh makes every path absolute.
     let elsewhere = w.join("elsewhere");
     std::fs::create_dir_all(&elsewhere).expect("mkdir");
     let conf = cluster.conf.clone();
-    let submit_with = |extra: &[&str]| -> String {
-        let o = Command::new("bash")
+    let submit = |extra: &[&str]| -> std::process::Output {
+        Command::new("bash")
             .env("SLURM_CONF", &conf)
-            .arg(&submit)
+            .arg(&submit_sh)
             .args(["../release.toml", "3", "../out/dist"])
             .args(extra)
             .env("IRISPATH", &wrapper)
             .current_dir(&elsewhere)
             .output()
-            .expect("submit.sh");
+            .expect("submit.sh")
+    };
+    let submit_with = |extra: &[&str]| -> String {
+        let o = submit(extra);
         let out = String::from_utf8_lossy(&o.stdout).into_owned();
         assert!(
             o.status.success(),
@@ -358,14 +361,7 @@ fn shards_on_slurm_merge_to_the_one_machine_release() {
     let first = submit_with(&[]);
     let merge1 = job(&first, "merge: job");
     // A second submission while the array runs would build shards twice at once: refused.
-    let again = Command::new("bash")
-        .env("SLURM_CONF", &conf)
-        .arg(&submit)
-        .args(["../release.toml", "3", "../out/dist", "--array=1"])
-        .env("IRISPATH", &wrapper)
-        .current_dir(&elsewhere)
-        .output()
-        .expect("submit.sh");
+    let again = submit(&["--array=1"]);
     assert_eq!(again.status.code(), Some(3));
     let why = String::from_utf8_lossy(&again.stderr);
     assert!(why.contains("still has shards queued or running"), "{why}");

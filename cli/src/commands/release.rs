@@ -3,7 +3,6 @@
 //! `release build --shard K/N` and `release merge` build the same release as shards.
 
 use crate::exit;
-use indicatif::ProgressBar;
 use irispath_release::{
     build, build_shard, merge, plan, BuildOptions, BuildProgress, ReleaseError,
 };
@@ -60,7 +59,7 @@ pub struct BuildArgs {
 }
 
 /// One bar for the whole build: files written, hashed and archived.
-struct Bar(ProgressBar);
+struct Bar(indicatif::ProgressBar);
 
 impl BuildProgress for Bar {
     fn step(&self, what: &str) {
@@ -74,25 +73,37 @@ impl BuildProgress for Bar {
     }
 }
 
-fn bar() -> ProgressBar {
+/// Runs `work` under one progress bar for the whole build.
+fn with_bar<T>(work: impl FnOnce(&Bar) -> Result<T, ReleaseError>) -> Result<T, ReleaseError> {
     let bar = crate::progress::bar("release", 0);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
         "{prefix:>10} [{bar:40}] {pos}/{len} files {elapsed} {msg}",
     ) {
         bar.set_style(style.progress_chars("=> "));
     }
-    bar
+    let result = work(&Bar(bar.clone()));
+    bar.finish_and_clear();
+    result
 }
 
-/// A refused build or merge: its problems on stdout, exit 4 (like `run check`).
-fn print_refusal(e: &ReleaseError, json: bool) -> anyhow::Result<Option<u8>> {
-    let (what, problems) = match e {
+/// The outcome of a release command: `done` prints a success; a refused build, plan or merge
+/// prints its problems on stdout and exits 4 (like `run check`); other errors are errors.
+fn finish<T>(
+    result: Result<T, ReleaseError>,
+    json: bool,
+    done: impl FnOnce(T) -> anyhow::Result<()>,
+) -> anyhow::Result<u8> {
+    let e = match result {
+        Ok(v) => return done(v).map(|()| exit::SUCCESS),
+        Err(e) => e,
+    };
+    let (what, problems) = match &e {
         ReleaseError::Refused { path, problems } => (path.display().to_string(), problems),
         ReleaseError::Parts { problems } => ("the parts".to_string(), problems),
-        _ => return Ok(None),
+        _ => return Err(e.into()),
     };
     if json {
-        let doc = match e {
+        let doc = match &e {
             ReleaseError::Refused { path, .. } => {
                 serde_json::json!({"manifest": path, "refused": true, "problems": problems})
             }
@@ -105,31 +116,39 @@ fn print_refusal(e: &ReleaseError, json: bool) -> anyhow::Result<Option<u8>> {
             println!("  {p}");
         }
     }
-    Ok(Some(exit::VERIFY_FAILED))
+    Ok(exit::VERIFY_FAILED)
 }
 
 pub fn run(action: Action) -> anyhow::Result<u8> {
     match action {
-        Action::Build(a) => match a.shard {
-            Some((k, n)) => run_shard(a, k, n),
-            None => run_build(a),
-        },
-        Action::Plan(a) => run_plan(a),
-        Action::Merge(a) => run_merge(a),
+        Action::Build(a) => {
+            let opts = BuildOptions {
+                manifest: a.manifest.clone(),
+                out: a.out.clone(),
+            };
+            match a.shard {
+                Some((k, n)) => {
+                    finish(with_bar(|bar| build_shard(&opts, k, n, bar)), a.json, |s| {
+                        print_shard(&s, a.json)
+                    })
+                }
+                None => finish(with_bar(|bar| build(&opts, bar)), a.json, |s| {
+                    print_summary(&s, a.json)
+                }),
+            }
+        }
+        Action::Plan(a) => finish(plan::plan(&a.manifest, a.shards), a.json, |p| {
+            print_plan(&p.plan, a.json)
+        }),
+        Action::Merge(a) => finish(with_bar(|bar| merge(&a.parts, &a.out, bar)), a.json, |s| {
+            print_summary(&s, a.json)
+        }),
     }
 }
 
-fn run_plan(a: PlanArgs) -> anyhow::Result<u8> {
-    let planned = match plan::plan(&a.manifest, a.shards) {
-        Ok(p) => p,
-        Err(e) => match print_refusal(&e, a.json)? {
-            Some(code) => return Ok(code),
-            None => return Err(e.into()),
-        },
-    };
-    if a.json {
-        let shards: Vec<serde_json::Value> = planned
-            .plan
+fn print_plan(plan: &plan::Plan, json: bool) -> anyhow::Result<()> {
+    if json {
+        let shards: Vec<serde_json::Value> = plan
             .shards
             .iter()
             .map(|s| {
@@ -145,8 +164,8 @@ fn run_plan(a: PlanArgs) -> anyhow::Result<u8> {
             serde_json::to_string_pretty(&serde_json::json!({ "shards": shards }))?
         );
     } else {
-        let n = planned.plan.shards.len();
-        for s in &planned.plan.shards {
+        let n = plan.shards.len();
+        for s in &plan.shards {
             println!(
                 "shard {}/{n}: {} run(s), {} bytes",
                 s.index,
@@ -158,71 +177,29 @@ fn run_plan(a: PlanArgs) -> anyhow::Result<u8> {
             }
         }
     }
-    Ok(exit::SUCCESS)
+    Ok(())
 }
 
-fn run_shard(a: BuildArgs, k: usize, n: usize) -> anyhow::Result<u8> {
-    let bar = bar();
-    let opts = BuildOptions {
-        manifest: a.manifest.clone(),
-        out: a.out.clone(),
-    };
-    let result = build_shard(&opts, k, n, &Bar(bar.clone()));
-    bar.finish_and_clear();
-    let summary = match result {
-        Ok(s) => s,
-        Err(e) => match print_refusal(&e, a.json)? {
-            Some(code) => return Ok(code),
-            None => return Err(e.into()),
-        },
-    };
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+fn print_shard(summary: &irispath_release::ShardSummary, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(summary)?);
     } else {
         let ids: Vec<&str> = summary.runs.iter().map(|(_, id)| id.as_str()).collect();
         println!(
-            "{}: shard {k}/{n}, {} run(s){}{}, {} recording bytes",
+            "{}: shard {}/{}, {} run(s){}{}, {} recording bytes",
             summary.part.display(),
+            summary.shard,
+            summary.shards,
             ids.len(),
             if ids.is_empty() { "" } else { ": " },
             ids.join(", "),
             summary.recording_bytes
         );
     }
-    Ok(exit::SUCCESS)
+    Ok(())
 }
 
-fn run_merge(a: MergeArgs) -> anyhow::Result<u8> {
-    let bar = bar();
-    let result = merge(&a.parts, &a.out, &Bar(bar.clone()));
-    bar.finish_and_clear();
-    match result {
-        Ok(s) => print_summary(&s, a.json),
-        Err(e) => match print_refusal(&e, a.json)? {
-            Some(code) => Ok(code),
-            None => Err(e.into()),
-        },
-    }
-}
-
-fn run_build(a: BuildArgs) -> anyhow::Result<u8> {
-    let bar = bar();
-    let opts = BuildOptions {
-        manifest: a.manifest.clone(),
-        out: a.out.clone(),
-    };
-    let result = build(&opts, &Bar(bar.clone()));
-    bar.finish_and_clear();
-    match result {
-        Ok(s) => print_summary(&s, a.json),
-        Err(e) => match print_refusal(&e, a.json)? {
-            Some(code) => Ok(code),
-            None => Err(e.into()),
-        },
-    }
-}
-
-fn print_summary(summary: &irispath_release::BuildSummary, json: bool) -> anyhow::Result<u8> {
+fn print_summary(summary: &irispath_release::BuildSummary, json: bool) -> anyhow::Result<()> {
     if json {
         println!("{}", serde_json::to_string_pretty(summary)?);
     } else {
@@ -238,5 +215,5 @@ fn print_summary(summary: &irispath_release::BuildSummary, json: bool) -> anyhow
         }
         println!("{}", summary.sha256sums.display());
     }
-    Ok(exit::SUCCESS)
+    Ok(())
 }
