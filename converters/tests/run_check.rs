@@ -66,6 +66,22 @@ fn metadata_problems_are_all_reported() {
     assert_eq!(p.len(), 4, "{joined}");
 }
 
+/// The `run_toml` fuzz crash (`fuzz/corpus/run_toml/crash-start-beyond-2262`): a start in 4048
+/// overflowed the nanoseconds since 1970 (a multiply overflow panic); it is a problem now.
+#[test]
+fn crash_start_beyond_2262_is_a_metadata_problem() {
+    let text = base_manifest().replace(
+        "start_local = 2024-03-14T10:12:10+05:30",
+        "start_local = 4048-03-14T10:12:10+05:30",
+    );
+    let p = problems_of(&text, "start-4048.toml");
+    assert!(
+        p.iter().any(|x| x
+            == "metadata.start_local: a time from 1677-09-21 to 2262-04-11 (nanoseconds since 1970 in 64 bits), found 4048-03-14T10:12:10+05:30"),
+        "{p:?}"
+    );
+}
+
 #[test]
 fn manifest_problems_are_all_reported() {
     let text = base_manifest().replace("[run]\n", "[run]\ncolour = \"red\"\n").replace("recordings = [\"run.bag\"]", "recordings = [\"missing.bag\"]")

@@ -87,6 +87,16 @@ impl RunMetadata {
                 "the Indian Standard Time offset +05:30",
             ));
         }
+        // Every stamp of the pipeline is nanoseconds since 1970 in an i64.
+        if start_local.timestamp_nanos_opt().is_none() {
+            return Err(Problem::new(
+                "metadata.start_local",
+                format!(
+                    "a time from 1677-09-21 to 2262-04-11 (nanoseconds since 1970 in 64 bits), found {}",
+                    raw.start_local
+                ),
+            ));
+        }
         Ok(RunMetadata {
             start_local,
             driver_id: raw.driver_id,
@@ -100,10 +110,9 @@ impl RunMetadata {
         })
     }
 
-    /// The start as nanoseconds since the Unix epoch.
+    /// The start as nanoseconds since the Unix epoch (`from_json` refuses starts beyond i64).
     pub fn start_unix_ns(&self) -> i64 {
-        self.start_local.timestamp() * 1_000_000_000
-            + i64::from(self.start_local.timestamp_subsec_nanos())
+        self.start_local.timestamp_nanos_opt().unwrap_or(i64::MAX)
     }
 
     /// The metadata as the JSON object outputs carry (schema-valid).

@@ -218,9 +218,12 @@ pub struct Header {
 pub(crate) fn stamp_ns(v: &Value<'_>) -> Option<i64> {
     match v {
         Value::Time { sec, nsec } => Some(i64::from(*sec) * 1_000_000_000 + i64::from(*nsec)),
-        Value::Struct(f) if f.len() == 2 => {
-            Some(f[0].as_int()? as i64 * 1_000_000_000 + f[1].as_int()? as i64)
-        }
+        // A stamp of a custom type (two integers, say int64 sec): checked, as such a definition
+        // can hold any 64-bit value.
+        Value::Struct(f) if f.len() == 2 => i64::try_from(f[0].as_int()?)
+            .ok()?
+            .checked_mul(1_000_000_000)?
+            .checked_add(i64::try_from(f[1].as_int()?).ok()?),
         _ => None,
     }
 }
@@ -284,4 +287,19 @@ pub fn view<'a, V: MessageView<'a>>(
 ) -> Result<V, ViewError> {
     let value = decode(schema, data, encoding)?;
     V::from_value(schema, &value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn custom_stamps_beyond_i64_nanoseconds_are_no_stamp() {
+        let ok = Value::Struct(vec![Value::I32(5), Value::U32(7)]);
+        assert_eq!(stamp_ns(&ok), Some(5_000_000_007));
+        let far = Value::Struct(vec![Value::I64(i64::MAX / 1000), Value::U32(0)]);
+        assert_eq!(stamp_ns(&far), None);
+        let huge = Value::Struct(vec![Value::U64(u64::MAX), Value::U32(0)]);
+        assert_eq!(stamp_ns(&huge), None);
+    }
 }
