@@ -397,14 +397,19 @@ fn split_release_parts_are_checked_together() {
         "1 of 2".as_ref(),
     ]);
     let clash = validate(&[&parts[0], &parts[1]]);
-    assert!(
-        clash
-            .problems
-            .iter()
-            .any(|p| p.check == check::SPLIT && p.message.contains("[2]")),
-        "{}",
-        shown(&clash)
-    );
+    for wants in [
+        format!("part 2 of 2 of {NAME} not given"),
+        "part 1 of the release is duplicated".to_string(),
+    ] {
+        assert!(
+            clash
+                .problems
+                .iter()
+                .any(|p| p.check == check::SPLIT && p.message.contains(&wants)),
+            "{wants}: {}",
+            shown(&clash)
+        );
+    }
 }
 
 /// The release builder's own output (`irispath release build`, crate irispath-release) passes:
@@ -436,7 +441,25 @@ fn the_release_builders_output_is_valid() {
         let mut archives = Vec::new();
         for part in &summary.parts {
             for path in [&part.bag, &part.archive] {
-                let report = validate(&[path]);
+                let report = if name == "split" {
+                    // One part alone: the others are missing, unless validated on purpose.
+                    let alone = validate(&[path]);
+                    assert!(
+                        alone.problems.iter().any(|p| p.check == check::SPLIT
+                            && p.message.contains("not given")),
+                        "{name}: {}",
+                        shown(&alone)
+                    );
+                    let options = ReleaseOptions {
+                        part_only: true,
+                        ..ReleaseOptions::default()
+                    };
+                    let report = validate_release(&[path.clone()], &options).expect("runs");
+                    assert!(!report.notes.is_empty(), "{name}: no note of the other parts");
+                    report
+                } else {
+                    validate(&[path])
+                };
                 assert!(report.valid, "{name}: {}", shown(&report));
                 assert!(report.parts[0].payload_files > 0);
                 if name == "whole" {

@@ -173,11 +173,6 @@ impl Contents {
         self.files.insert(path.to_string(), facts);
     }
 
-    /// The facts of file `path`.
-    pub fn file(&self, path: &str) -> Option<&FileFacts> {
-        self.files.get(path)
-    }
-
     pub fn kind(&self, path: &str) -> Option<Kind> {
         if self.files.contains_key(path) {
             Some(Kind::File)

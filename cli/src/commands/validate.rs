@@ -1,9 +1,11 @@
 //! `irispath validate kitti-raw|kitti-odometry|nuscenes DIR [--json]`: every problem a reader
 //! would trip on (path, record, expected vs found); exit code 4 when there are any.
 //!
-//! `irispath validate release PATH... [--json] [--junit FILE] [--fast]`: a release (bag folder,
-//! `.tar`, `.tar.zst`, or the parts of a split release) against BagIt, Croissant and the layouts
-//! inside; exit 0 valid, 4 problems found, 1 could not run.
+//! `irispath validate release PATH... [--json] [--junit FILE] [--fast] [--part-only]`: a release
+//! (bag folder, `.tar`, `.tar.zst`, or the parts of a split release) against BagIt, Croissant,
+//! the tables beside the layouts and the layouts inside; exit 0 valid, 4 problems found, 1 could
+//! not run. A part of a split release given alone reports the others missing unless
+//! `--part-only` says it is validated on purpose.
 
 use crate::exit;
 use anyhow::Context;
@@ -40,6 +42,10 @@ pub struct Args {
     /// release: completeness and sizes only (no checksums, no layouts).
     #[arg(long)]
     pub fast: bool,
+    /// release: one part of a split release validated on purpose (the parts not given are a
+    /// note, not a problem).
+    #[arg(long)]
+    pub part_only: bool,
 }
 
 /// Runs one layout validator.
@@ -74,6 +80,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
 fn run_release(a: &Args) -> anyhow::Result<u8> {
     let options = ReleaseOptions {
         fast: a.fast,
+        part_only: a.part_only,
         ..ReleaseOptions::default()
     };
     let report = validate_release(&a.paths, &options)?;

@@ -1,5 +1,7 @@
 //! A `.tar` or `.tar.zst` read as one stream, never unpacked: entries checked as they pass,
-//! payload hashed by workers, the small files the layout validators read kept in memory, and
+//! payload hashed by workers, each layout folder's small files kept only until the stream
+//! leaves that folder (its validator then runs and they are dropped), each table beside the
+//! layouts summarised as it passes (`tables`), and
 //! the decompressed bytes capped (a fixed cap until bag-info.txt is read, then its
 //! Payload-Oxum plus room for the tag files and headers).
 
@@ -11,11 +13,14 @@ use std::sync::Arc;
 
 use super::bagit::{parse_oxum, Bag, BagFile, BAG_INFO, DATA};
 use super::hashing::{StreamHasher, CHUNK_BYTES};
+use super::layouts::{self, LAYOUTS};
 use super::names::{unsafe_name, NameChecks};
 use super::report::{check, Problems};
+use super::tables::{self, Summaries};
 use super::tar_stream::{quote_name, EntryType, TarError, TarStream};
 use super::{ReleaseError, ReleaseOptions, MAX_TAG_FILE_BYTES};
 use crate::contents::{Contents, FactsBuilder};
+use crate::tree::Tree;
 
 const ZSTD_MAGIC: [u8; 4] = [0x28, 0xB5, 0x2F, 0xFD];
 /// Room for the tag files, headers and padding beyond Payload-Oxum's octets.
@@ -27,8 +32,10 @@ const PER_FILE_ALLOWANCE_BYTES: u64 = 4096;
 pub struct ArchiveRead {
     /// The bag as the BagIt checks see it.
     pub bag: Bag,
-    /// The files as the layout validators see them (paths relative to the bag).
-    pub contents: Arc<Contents>,
+    /// The summaries of the tables beside the layouts.
+    pub summaries: Summaries,
+    /// The layout checks run, each as the stream left its folder (their problems are added).
+    pub layout_checks: Vec<String>,
     /// The top folder (the bag's name).
     pub top: Option<String>,
     /// "tar" or "tar.zst".
@@ -155,7 +162,8 @@ pub fn read_archive(
                 );
                 return Ok(ArchiveRead {
                     bag: Bag::default(),
-                    contents: Arc::new(Contents::default()),
+                    summaries: Summaries::new(),
+                    layout_checks: Vec::new(),
                     top: None,
                     kind: kind_zst(),
                     stopped: true,
@@ -191,9 +199,11 @@ pub fn read_archive(
         rayon::current_num_threads().max(2)
     };
     let mut hasher = (!options.fast).then(|| StreamHasher::new(threads));
-    let mut contents = Contents::default();
+    let mut windows = Windows::default();
     let mut names = NameChecks::default();
     let mut top: Option<String> = None;
+    let mut bag = Bag::default();
+    let mut summaries = Summaries::new();
     let mut sizes: Vec<(String, u64, Option<usize>)> = Vec::new();
     let mut scratch = vec![0u8; CHUNK_BYTES];
     let mut stopped = false;
@@ -258,8 +268,13 @@ pub fn read_archive(
         if !names.note(&name, p) {
             continue;
         }
+        // The layout folder this entry is in: the stream passes each folder in one piece, so a
+        // layout is checked (and its kept files dropped) as soon as the stream leaves it.
+        let in_window = !options.fast && windows.enter(layout_of(rest), &raw, p);
         if entry.kind == EntryType::Dir {
-            contents.add_dir(rest);
+            if in_window {
+                windows.contents().add_dir(rest);
+            }
             continue;
         }
         if rest.is_empty() {
@@ -271,42 +286,35 @@ pub fn read_archive(
             continue;
         }
         let id = hasher.as_mut().map(|h| h.start(entry.size));
-        let wanted = !options.fast || !rest.starts_with(DATA);
-        let mut facts = wanted.then(|| FactsBuilder::new(rest, entry.size));
+        let tag = !rest.starts_with(DATA);
+        let summary = !options.fast && tables::summarised(rest);
+        let mut facts =
+            (in_window || tag || summary).then(|| FactsBuilder::new(rest, entry.size));
         let mut failed = None;
         loop {
-            let buf = match &hasher {
-                Some(h) => {
-                    let mut b = h.buffer();
-                    b.resize(CHUNK_BYTES, 0);
-                    b
-                }
+            let mut buf = match &hasher {
+                Some(h) => h.buffer(),
                 None => std::mem::take(&mut scratch),
             };
-            let mut buf = buf;
-            let n = match stream.read_data(&mut buf) {
-                Ok(0) => {
-                    if hasher.is_none() {
-                        scratch = buf;
-                    }
-                    break;
-                }
+            let n = match fill(&mut stream, &mut buf) {
                 Ok(n) => n,
                 Err(e) => {
                     failed = Some(e);
-                    break;
+                    0
                 }
             };
-            buf.truncate(n);
-            if let Some(f) = facts.as_mut() {
-                f.feed(&buf);
-            }
-            match (&hasher, id) {
-                (Some(h), Some(id)) => h.feed(id, buf),
-                _ => {
-                    buf.resize(CHUNK_BYTES, 0);
+            if n == 0 {
+                if hasher.is_none() {
                     scratch = buf;
                 }
+                break;
+            }
+            if let Some(f) = facts.as_mut() {
+                f.feed(&buf[..n]);
+            }
+            match (&hasher, id) {
+                (Some(h), Some(id)) => h.feed(id, buf, n),
+                _ => scratch = buf,
             }
         }
         if let (Some(h), Some(id)) = (&hasher, id) {
@@ -335,26 +343,129 @@ pub fn read_archive(
             }
         }
         sizes.push((rest.to_string(), entry.size, id));
-        contents.add_file(rest, facts);
-    }
-    let digests = hasher.map(StreamHasher::join).unwrap_or_default();
-    let mut bag = Bag::default();
-    for (rel, size, id) in sizes {
-        if !rel.starts_with(DATA) && size <= MAX_TAG_FILE_BYTES {
-            if let Some(bytes) = contents.file(&rel).and_then(|f| f.bytes.clone()) {
-                bag.tags.insert(rel.clone(), bytes);
+        if tag && entry.size <= MAX_TAG_FILE_BYTES {
+            if let Some(bytes) = &facts.bytes {
+                bag.tags.insert(rest.to_string(), bytes.clone());
             }
         }
+        if summary {
+            if let Some(bytes) = &facts.bytes {
+                summaries.insert(rest.to_string(), tables::summarise(rest, bytes));
+            }
+        }
+        if in_window {
+            windows.contents().add_file(rest, facts);
+        }
+    }
+    let layout_checks = if stopped {
+        Vec::new()
+    } else {
+        windows.finish(p)
+    };
+    let digests = hasher.map(StreamHasher::join).unwrap_or_default();
+    for (rel, size, id) in sizes {
         let digests = id.and_then(|id| digests.get(&id).copied());
         bag.files.insert(rel, BagFile { size, digests });
     }
     Ok(ArchiveRead {
         bag,
-        contents: Arc::new(contents),
+        summaries,
+        layout_checks,
         top,
         kind,
         stopped,
     })
+}
+
+/// Reads the current entry's data into `buf` until it is full or the entry ends.
+fn fill<R: Read>(stream: &mut TarStream<R>, buf: &mut [u8]) -> Result<usize, TarError> {
+    let mut filled = 0;
+    while filled < buf.len() {
+        let n = stream.read_data(&mut buf[filled..])?;
+        if n == 0 {
+            break;
+        }
+        filled += n;
+    }
+    Ok(filled)
+}
+
+/// The layout folder (index into [`LAYOUTS`]) that the bag path `rel` is in or is.
+fn layout_of(rel: &str) -> Option<usize> {
+    LAYOUTS.iter().position(|(folder, _)| {
+        rel.strip_prefix(folder)
+            .is_some_and(|r| r.is_empty() || r.starts_with('/'))
+    })
+}
+
+/// The layout folders as the stream passes them: the files of the one it is in, and the
+/// checks of those it has left.
+#[derive(Default)]
+struct Windows {
+    open: Option<(usize, Contents)>,
+    done: Vec<usize>,
+    /// Layouts whose entries came in more than one run of the stream (reported once).
+    scattered: Vec<usize>,
+    checks: Vec<(usize, String)>,
+    found: Vec<super::ReleaseProblem>,
+}
+
+impl Windows {
+    /// Moves to the layout of the next entry (None: outside every layout); whether the entry
+    /// is kept for its layout's check.
+    fn enter(&mut self, layout: Option<usize>, raw: &str, p: &mut Problems) -> bool {
+        if self.open.as_ref().map(|(l, _)| *l) == layout && layout.is_some() {
+            return true;
+        }
+        self.close();
+        let Some(layout) = layout else {
+            return false;
+        };
+        if self.done.contains(&layout) {
+            if !self.scattered.contains(&layout) {
+                self.scattered.push(layout);
+                let (folder, name) = LAYOUTS[layout];
+                p.add(
+                    &format!("{}{name}", check::LAYOUT_PREFIX),
+                    raw,
+                    format!("the entries of {folder}/ are not together in the archive (this one comes after others outside it): a release archive holds each folder in one piece, and the layout is checked as the stream passes it"),
+                );
+            }
+            return false;
+        }
+        self.open = Some((layout, Contents::default()));
+        true
+    }
+
+    fn contents(&mut self) -> &mut Contents {
+        &mut self.open.get_or_insert_with(|| (usize::MAX, Contents::default())).1
+    }
+
+    /// Checks the open layout and drops what was kept of it.
+    fn close(&mut self) {
+        let Some((layout, contents)) = self.open.take() else {
+            return;
+        };
+        if layout >= LAYOUTS.len() {
+            return;
+        }
+        let mut p = Problems::new("");
+        let tree = Tree::archive(Arc::new(contents), LAYOUTS[layout].0);
+        let name = layouts::check_layout(layout, &tree, &mut p);
+        self.found.extend(p.into_vec());
+        self.checks.push((layout, name));
+        self.done.push(layout);
+    }
+
+    /// Closes the last layout; the checks run, in report order.
+    fn finish(mut self, p: &mut Problems) -> Vec<String> {
+        self.close();
+        for found in self.found {
+            p.add(&found.check, &found.path, found.message);
+        }
+        self.checks.sort();
+        self.checks.into_iter().map(|(_, name)| name).collect()
+    }
 }
 
 fn kind_zst() -> &'static str {

@@ -2,14 +2,13 @@
 //! sha256 against the bag's bytes, and each RecordSet field's column in its Parquet files.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
 
 use serde_json::Value;
 
 use super::bagit::Bag;
 use super::hashing::{Algorithm, Digests};
-use super::parquet_columns::parquet_columns;
 use super::report::{check, Problems};
+use super::tables::{Summaries, Summary};
 
 /// The dataset card's file name (a tag file).
 pub const CROISSANT_JSON: &str = "croissant.json";
@@ -28,11 +27,9 @@ const REQUIRED: [&str; 8] = [
 const DATE_PUBLISHED: &str = "datePublished";
 const PARQUET: &str = "application/x-parquet";
 
-/// Reads a file of the bag whole (bounded by the caller).
-pub type ReadFile<'a> = dyn Fn(&str) -> Result<Arc<[u8]>, String> + Sync + 'a;
-
-/// Checks croissant.json; `fast` leaves out the hashes and the Parquet columns.
-pub fn check_croissant(bag: &Bag, read: &ReadFile<'_>, fast: bool, p: &mut Problems) {
+/// Checks croissant.json; `fast` leaves out the hashes and the Parquet columns, which come from
+/// the summaries of the bag's Parquet files.
+pub fn check_croissant(bag: &Bag, summaries: &Summaries, fast: bool, p: &mut Problems) {
     let path = CROISSANT_JSON;
     let Some(bytes) = bag.tags.get(path) else {
         p.add(
@@ -174,7 +171,7 @@ pub fn check_croissant(bag: &Bag, read: &ReadFile<'_>, fast: bool, p: &mut Probl
     if fast {
         return;
     }
-    check_record_sets(obj.get("recordSet"), &sources, read, p);
+    check_record_sets(obj.get("recordSet"), &sources, summaries, p);
 }
 
 fn check_file_object(bag: &Bag, file: &str, item: &Value, id: &str, fast: bool, p: &mut Problems) {
@@ -219,10 +216,9 @@ fn check_file_object(bag: &Bag, file: &str, item: &Value, id: &str, fast: bool, 
 fn check_record_sets(
     record_sets: Option<&Value>,
     sources: &BTreeMap<String, Vec<String>>,
-    read: &ReadFile<'_>,
+    summaries: &Summaries,
     p: &mut Problems,
 ) {
-    let mut columns: BTreeMap<String, Result<Vec<String>, String>> = BTreeMap::new();
     for set in items(record_sets) {
         let set_name = set
             .get("@id")
@@ -254,9 +250,11 @@ fn check_record_sets(
                 continue;
             };
             for file in files {
-                let found = columns
-                    .entry(file.clone())
-                    .or_insert_with(|| read(file).and_then(|bytes| parquet_columns(&bytes)));
+                let found = match summaries.get(file) {
+                    Some(Summary::Parquet(Ok(summary))) => Ok(&summary.columns),
+                    Some(Summary::Parquet(Err(why))) => Err(why.clone()),
+                    _ => Err("not read (too large, or not under data/)".to_string()),
+                };
                 match found {
                     Ok(names) if names.iter().any(|n| n == column) => {}
                     Ok(names) => p.add(

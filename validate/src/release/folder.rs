@@ -9,6 +9,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::bagit::{Bag, BagFile, DATA};
+use super::tables::{self, Summaries};
 use super::hashing::hash_reader;
 use super::names::NameChecks;
 use super::report::{check, Problems};
@@ -114,4 +115,18 @@ fn walk(
             );
         }
     }
+}
+
+/// The summaries of the bag's tables beside the layouts, read one at a time.
+pub fn summarise(root: &Path, bag: &Bag) -> Summaries {
+    let mut out = Summaries::new();
+    for (rel, file) in &bag.files {
+        if !tables::summarised(rel) || file.size > MAX_TAG_FILE_BYTES {
+            continue;
+        }
+        if let Ok(bytes) = fs::read(root.join(rel)) {
+            out.insert(rel.clone(), tables::summarise(rel, &bytes));
+        }
+    }
+    out
 }

@@ -19,6 +19,8 @@ const QUEUE_CHUNKS: usize = 64;
 /// Files up to this size are hashed whole by one worker (both digests), so that the queue holds
 /// all of one while the next streams to another worker; larger ones are split by digest.
 const WHOLE_FILE_BYTES: u64 = (QUEUE_CHUNKS * CHUNK_BYTES) as u64;
+/// Bytes fed to one digest, then the other, when one worker computes both (L1/L2-sized).
+const BOTH_SLICE_BYTES: usize = 32 << 10;
 /// sha512 costs about this many times sha256 per byte where the CPU has SHA-NI.
 const SHA512_WEIGHT: u64 = 2;
 
@@ -126,11 +128,15 @@ enum Hasher {
     Sha512(Sha512),
 }
 
+/// A chunk buffer (always [`CHUNK_BYTES`] long, so that a recycled one is refilled without
+/// being zeroed again) and how many of its bytes are data.
+type Chunk = (Arc<Vec<u8>>, usize);
+
 enum Job {
     Start(usize, Algorithm),
-    Data(usize, Algorithm, Arc<Vec<u8>>),
+    Data(usize, Algorithm, Chunk),
     /// The next bytes for both digests of a file, on one worker.
-    Both(usize, Arc<Vec<u8>>),
+    Both(usize, Chunk),
     Done(usize, Algorithm),
 }
 
@@ -173,14 +179,11 @@ impl StreamHasher {
         }
     }
 
-    /// A chunk buffer to fill (recycled when one is free).
+    /// A chunk buffer of [`CHUNK_BYTES`] to fill (recycled when one is free: not zeroed again).
     pub fn buffer(&self) -> Vec<u8> {
         match self.recycled.try_recv() {
-            Ok(mut buffer) => {
-                buffer.clear();
-                buffer
-            }
-            Err(_) => Vec::with_capacity(CHUNK_BYTES),
+            Ok(buffer) if buffer.len() == CHUNK_BYTES => buffer,
+            _ => vec![0u8; CHUNK_BYTES],
         }
     }
 
@@ -214,15 +217,17 @@ impl StreamHasher {
         id
     }
 
-    /// Hands the next bytes of entry `id` to its workers.
-    pub fn feed(&self, id: usize, chunk: Vec<u8>) {
+    /// Hands the first `len` bytes of `chunk` (a [`StreamHasher::buffer`]), the next bytes of
+    /// entry `id`, to its workers.
+    pub fn feed(&self, id: usize, chunk: Vec<u8>, len: usize) {
         let (a, b) = self.assigned[id];
+        let len = len.min(chunk.len());
         let chunk = Arc::new(chunk);
         if a == b {
-            return self.send(a, Job::Both(id, chunk));
+            return self.send(a, Job::Both(id, (chunk, len)));
         }
-        self.send(a, Job::Data(id, Algorithm::Sha256, chunk.clone()));
-        self.send(b, Job::Data(id, Algorithm::Sha512, chunk));
+        self.send(a, Job::Data(id, Algorithm::Sha256, (chunk.clone(), len)));
+        self.send(b, Job::Data(id, Algorithm::Sha512, (chunk, len)));
     }
 
     /// Ends entry `id`.
@@ -295,15 +300,18 @@ fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algor
                 };
                 open.insert((id, algorithm), hasher);
             }
-            Job::Data(id, algorithm, chunk) => {
-                update(&mut open, id, algorithm, &chunk);
+            Job::Data(id, algorithm, (chunk, len)) => {
+                update(&mut open, id, algorithm, &chunk[..len]);
                 if let Ok(buffer) = Arc::try_unwrap(chunk) {
                     let _ = recycle.try_send(buffer);
                 }
             }
-            Job::Both(id, chunk) => {
-                for algorithm in Algorithm::ALL {
-                    update(&mut open, id, algorithm, &chunk);
+            Job::Both(id, (chunk, len)) => {
+                // Both digests over each slice while it is in the core's cache.
+                for slice in chunk[..len].chunks(BOTH_SLICE_BYTES) {
+                    for algorithm in Algorithm::ALL {
+                        update(&mut open, id, algorithm, slice);
+                    }
                 }
                 if let Ok(buffer) = Arc::try_unwrap(chunk) {
                     let _ = recycle.try_send(buffer);

@@ -15,41 +15,46 @@ pub const LAYOUTS: [(&str, &str); 3] = [
     ("data/nuscenes", LAYOUT_NUSCENES),
 ];
 
-/// Runs the validator of every layout folder present; returns the check names run.
-/// `tree_at(folder)` gives the tree of a folder of the bag.
-pub fn check_layouts(tree_at: &dyn Fn(&str) -> Tree, root: &Tree, p: &mut Problems) -> Vec<String> {
-    let mut run = Vec::new();
-    for (folder, layout) in LAYOUTS {
-        if root.kind(folder) != Some(Kind::Dir) {
-            continue;
-        }
-        let tree = tree_at(folder);
-        let report: Report = match layout {
-            LAYOUT_KITTI_RAW => kitti_raw::kitti_raw_in(&tree),
-            LAYOUT_KITTI_ODOMETRY => kitti_odometry::kitti_odometry_in(&tree),
-            _ => nuscenes::nuscenes_in(&tree, None),
+/// Runs the validator of every layout folder present in the bag folder `root`; returns the
+/// check names run.
+pub fn check_layouts(root: &Tree, p: &mut Problems) -> Vec<String> {
+    let Tree::Dir(dir) = root else {
+        return Vec::new();
+    };
+    (0..LAYOUTS.len())
+        .filter(|&i| root.kind(LAYOUTS[i].0) == Some(Kind::Dir))
+        .map(|i| check_layout(i, &Tree::new(&dir.join(LAYOUTS[i].0)), p))
+        .collect()
+}
+
+/// Runs the validator of layout `index` of [`LAYOUTS`] on `tree` (its folder); returns the
+/// check's name.
+pub fn check_layout(index: usize, tree: &Tree, p: &mut Problems) -> String {
+    let (folder, layout) = LAYOUTS[index];
+    let report: Report = match layout {
+        LAYOUT_KITTI_RAW => kitti_raw::kitti_raw_in(tree),
+        LAYOUT_KITTI_ODOMETRY => kitti_odometry::kitti_odometry_in(tree),
+        _ => nuscenes::nuscenes_in(tree, None),
+    };
+    let name = format!("{}{layout}", check::LAYOUT_PREFIX);
+    for problem in report.problems {
+        let path = if problem.path == "." {
+            folder.to_string()
+        } else {
+            format!("{folder}/{}", problem.path)
         };
-        let name = format!("{}{layout}", check::LAYOUT_PREFIX);
-        for problem in report.problems {
-            let path = if problem.path == "." {
-                folder.to_string()
-            } else {
-                format!("{folder}/{}", problem.path)
-            };
-            let record = problem
-                .record
-                .map(|r| format!("[{r}] "))
-                .unwrap_or_default();
-            p.add(
-                &name,
-                &path,
-                format!(
-                    "{record}expected {}, found {}",
-                    problem.expected, problem.found
-                ),
-            );
-        }
-        run.push(name);
+        let record = problem
+            .record
+            .map(|r| format!("[{r}] "))
+            .unwrap_or_default();
+        p.add(
+            &name,
+            &path,
+            format!(
+                "{record}expected {}, found {}",
+                problem.expected, problem.found
+            ),
+        );
     }
-    run
+    name
 }

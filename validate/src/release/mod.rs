@@ -4,7 +4,9 @@
 //!
 //! Archives are read as one stream and never unpacked ([`tar_stream`]): every entry is checked
 //! as it passes (names, types, duplicates, case twins, header consistency), payload bytes are
-//! hashed as they stream, and only the small files the layout validators read are kept.
+//! hashed as they stream, each layout is checked as soon as the stream leaves its folder (then
+//! what was kept of it is dropped), and the tables beside the layouts are kept as summaries:
+//! memory follows the largest layout's small files and the largest table, not the archive.
 
 mod archive;
 mod bagit;
@@ -15,13 +17,12 @@ mod hashing;
 mod junit;
 mod layouts;
 mod names;
-mod parquet_columns;
 mod report;
 mod split;
+mod tables;
 pub mod tar_stream;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use crate::tree::Tree;
 
@@ -45,6 +46,9 @@ pub struct ReleaseOptions {
     pub max_bytes_before_bag_info: u64,
     /// The largest zstd window, as a power of two.
     pub zstd_window_log_max: u32,
+    /// One part of a split release validated on purpose without the others: the parts not
+    /// given are a note, not a problem.
+    pub part_only: bool,
 }
 
 impl Default for ReleaseOptions {
@@ -53,6 +57,7 @@ impl Default for ReleaseOptions {
             fast: false,
             max_bytes_before_bag_info: DEFAULT_MAX_BYTES_BEFORE_BAG_INFO,
             zstd_window_log_max: DEFAULT_ZSTD_WINDOW_LOG_MAX,
+            part_only: false,
         }
     }
 }
@@ -85,15 +90,6 @@ pub enum ReleaseError {
     NoPath,
 }
 
-/// A part read: its bag, the tree of a folder in it, its root, its kind and its name.
-type ReadPart = (
-    bagit::Bag,
-    Box<dyn Fn(&str) -> Tree>,
-    Tree,
-    String,
-    Option<String>,
-);
-
 /// One part's findings before the parts are compared.
 struct Part {
     report: PartReport,
@@ -118,7 +114,8 @@ pub fn validate_release(
         .iter()
         .map(|p| (p.report.part.as_str(), &p.info))
         .collect();
-    problems.extend(split::check_split(&infos));
+    let (split_problems, mut notes) = split::check_split(&infos, options.part_only);
+    problems.extend(split_problems);
     let mut reports = Vec::new();
     for part in parts {
         problems.extend(part.problems);
@@ -126,6 +123,8 @@ pub fn validate_release(
     }
     problems.sort();
     problems.dedup();
+    notes.sort();
+    notes.dedup();
     for report in &mut reports {
         for problem in problems.iter().filter(|p| p.part == report.part) {
             if !report.checks.contains(&problem.check) {
@@ -137,6 +136,7 @@ pub fn validate_release(
         valid: problems.is_empty(),
         parts: reports,
         problems,
+        notes,
     })
 }
 
@@ -147,15 +147,23 @@ fn validate_part(path: &Path, options: &ReleaseOptions) -> Result<Part, ReleaseE
     })?;
     let mut p = report::Problems::new(&shown);
     let mut checks: Vec<String> = check::ALWAYS.iter().map(|c| c.to_string()).collect();
-    let (bag, tree_at, root, kind, bag_name): ReadPart = if meta.is_dir() {
+    let (bag, summaries, layout_checks, kind, bag_name) = if meta.is_dir() {
         let bag = folder::read_folder(path, options.fast, &mut p);
-        let root_path = path.to_path_buf();
-        let at = move |folder: &str| Tree::new(&root_path.join(folder));
+        let summaries = if options.fast {
+            tables::Summaries::new()
+        } else {
+            folder::summarise(path, &bag)
+        };
+        let layout_checks = if options.fast {
+            Vec::new()
+        } else {
+            layouts::check_layouts(&Tree::new(path), &mut p)
+        };
         let name = path
             .canonicalize()
             .ok()
             .and_then(|c| c.file_name().map(|n| n.to_string_lossy().into_owned()));
-        (bag, Box::new(at), Tree::new(path), "folder".into(), name)
+        (bag, summaries, layout_checks, "folder".to_string(), name)
     } else if meta.is_file() {
         let read = archive::read_archive(path, options, &mut p)?;
         if read.stopped {
@@ -171,29 +179,21 @@ fn validate_part(path: &Path, options: &ReleaseOptions) -> Result<Part, ReleaseE
                     );
             }
         }
-        let contents = read.contents.clone();
-        let at = move |folder: &str| Tree::archive(contents.clone(), folder);
-        let root = Tree::archive(read.contents.clone(), "");
-        (read.bag, Box::new(at), root, read.kind.into(), read.top)
+        (
+            read.bag,
+            read.summaries,
+            read.layout_checks,
+            read.kind.to_string(),
+            read.top,
+        )
     } else {
         return Err(ReleaseError::NotABag { path: shown });
     };
     let info = bagit::check_bag(&bag, options.fast, &mut p);
-    let read_file = |rel: &str| -> Result<Arc<[u8]>, String> {
-        if let Some(bytes) = bag.tags.get(rel) {
-            return Ok(bytes.clone());
-        }
-        match &root {
-            Tree::Dir(dir) => std::fs::read(dir.join(rel))
-                .map(Arc::from)
-                .map_err(|e| e.to_string()),
-            Tree::Archive { contents, .. } => contents.bytes(rel).map_err(|e| e.to_string()),
-        }
-    };
-    croissant::check_croissant(&bag, &read_file, options.fast, &mut p);
-    if !options.fast {
-        checks.extend(layouts::check_layouts(&*tree_at, &root, &mut p));
-    }
+    croissant::check_croissant(&bag, &summaries, options.fast, &mut p);
+    tables::check_tables(&bag, &summaries, options.fast, &mut p);
+    drop(summaries);
+    checks.extend(layout_checks);
     let (payload_files, payload_bytes) = bag.payload();
     Ok(Part {
         report: PartReport {

@@ -27,13 +27,15 @@ pub mod check {
     pub const TAGMANIFEST: &str = "tagmanifest";
     /// croissant.json.
     pub const CROISSANT: &str = "croissant";
+    /// The Hive-partitioned tables and run.json files against release.json's runs.
+    pub const TABLES: &str = "tables";
     /// The parts of a split release against each other.
     pub const SPLIT: &str = "split";
     /// Prefix of the layout checks ("layout kitti-raw", ...).
     pub const LAYOUT_PREFIX: &str = "layout ";
 
     /// The checks every part runs (the layout checks are added for the layouts it holds).
-    pub const ALWAYS: [&str; 11] = [
+    pub const ALWAYS: [&str; 12] = [
         ARCHIVE,
         ENTRIES,
         BAGIT_TXT,
@@ -44,6 +46,7 @@ pub mod check {
         CHECKSUMS,
         TAGMANIFEST,
         CROISSANT,
+        TABLES,
         SPLIT,
     ];
 }
@@ -89,6 +92,9 @@ pub struct ReleaseReport {
     pub parts: Vec<PartReport>,
     /// Every problem, sorted.
     pub problems: Vec<ReleaseProblem>,
+    /// Findings that are not problems (the parts of a split release left out on purpose with
+    /// `--part-only`), sorted.
+    pub notes: Vec<ReleaseProblem>,
 }
 
 impl ReleaseReport {
@@ -125,6 +131,9 @@ impl fmt::Display for ReleaseReport {
             )?;
             for p in self.problems.iter().filter(|p| p.part == part.part) {
                 writeln!(f, "  [{}] {}: {}", p.check, p.path, p.message)?;
+            }
+            for n in self.notes.iter().filter(|n| n.part == part.part) {
+                writeln!(f, "  note [{}] {}: {}", n.check, n.path, n.message)?;
             }
         }
         writeln!(
