@@ -99,7 +99,11 @@ fn fixture() -> &'static Fixture {
             })
             .collect::<Vec<_>>();
         for (bag, tar) in &parts {
-            assert!(bag.is_dir() && tar.is_file(), "{} and its tar", bag.display());
+            assert!(
+                bag.is_dir() && tar.is_file(),
+                "{} and its tar",
+                bag.display()
+            );
         }
         Fixture {
             tar: dist.join("whole-1.0.0.tar"),
@@ -246,7 +250,11 @@ fn problems_exit_four_with_json_and_junit_agreeing() {
     // junitparser (what GitLab and Jenkins plugins resemble) reads the same failures.
     let python = std::env::var("IRISPATH_PYTHON").unwrap_or_else(|_| "python3".into());
     let code = "import sys, junitparser\nx = junitparser.JUnitXml.fromfile(sys.argv[1])\nsuites = [x] if isinstance(x, junitparser.TestSuite) else list(x)\nprint(sum(1 for s in suites for c in s for r in c.result if isinstance(r, junitparser.Failure)))";
-    match Command::new(&python).args(["-c", code]).arg(&junit).output() {
+    match Command::new(&python)
+        .args(["-c", code])
+        .arg(&junit)
+        .output()
+    {
         Ok(o) if o.status.success() => {
             let read: usize = String::from_utf8_lossy(&o.stdout)
                 .trim()
@@ -357,7 +365,12 @@ fn split_parts_are_checked_for_completeness_as_a_set() {
     // The same part twice: duplicated, and part 2 missing.
     let (code, doc) = validate_json(&[tar1, tar1]);
     assert_eq!(code, Some(4));
-    assert_problem(&doc, "split", "bag-info.txt", "part 1 of the release is duplicated");
+    assert_problem(
+        &doc,
+        "split",
+        "bag-info.txt",
+        "part 1 of the release is duplicated",
+    );
     assert_problem(&doc, "split", "bag-info.txt", "part 2 of 2");
     // A part of another group, and a part that counts three parts.
     let (_dir, other) = bag_copy(&f.parts[1].0);
@@ -375,7 +388,11 @@ fn split_parts_are_checked_for_completeness_as_a_set() {
     let (code, doc) = validate_json(&[tar1, &other]);
     assert_eq!(code, Some(4));
     assert_problem(&doc, "split", "bag-info.txt", "2 different groups");
-    fs::write(&info, original.replace("Bag-Count: 2 of 2", "Bag-Count: 2 of 3")).expect("write");
+    fs::write(
+        &info,
+        original.replace("Bag-Count: 2 of 2", "Bag-Count: 2 of 3"),
+    )
+    .expect("write");
     let (code, doc) = validate_json(&[tar1, &other]);
     assert_eq!(code, Some(4));
     assert_problem(&doc, "split", "bag-info.txt", "inconsistent Bag-Count");

@@ -441,25 +441,29 @@ fn the_release_builders_output_is_valid() {
         let mut archives = Vec::new();
         for part in &summary.parts {
             for path in [&part.bag, &part.archive] {
-                let report = if name == "split" {
-                    // One part alone: the others are missing, unless validated on purpose.
-                    let alone = validate(&[path]);
-                    assert!(
+                let report =
+                    if name == "split" {
+                        // One part alone: the others are missing, unless validated on purpose.
+                        let alone = validate(&[path]);
+                        assert!(
                         alone.problems.iter().any(|p| p.check == check::SPLIT
                             && p.message.contains("not given")),
                         "{name}: {}",
                         shown(&alone)
                     );
-                    let options = ReleaseOptions {
-                        part_only: true,
-                        ..ReleaseOptions::default()
+                        let options = ReleaseOptions {
+                            part_only: true,
+                            ..ReleaseOptions::default()
+                        };
+                        let report = validate_release(&[path.clone()], &options).expect("runs");
+                        assert!(
+                            !report.notes.is_empty(),
+                            "{name}: no note of the other parts"
+                        );
+                        report
+                    } else {
+                        validate(&[path])
                     };
-                    let report = validate_release(&[path.clone()], &options).expect("runs");
-                    assert!(!report.notes.is_empty(), "{name}: no note of the other parts");
-                    report
-                } else {
-                    validate(&[path])
-                };
                 assert!(report.valid, "{name}: {}", shown(&report));
                 assert!(report.parts[0].payload_files > 0);
                 if name == "whole" {

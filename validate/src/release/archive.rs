@@ -288,8 +288,7 @@ pub fn read_archive(
         let id = hasher.as_mut().map(|h| h.start(entry.size));
         let tag = !rest.starts_with(DATA);
         let summary = !options.fast && tables::summarised(rest);
-        let mut facts =
-            (in_window || tag || summary).then(|| FactsBuilder::new(rest, entry.size));
+        let mut facts = (in_window || tag || summary).then(|| FactsBuilder::new(rest, entry.size));
         let mut failed = None;
         loop {
             let mut buf = match &hasher {
@@ -438,7 +437,10 @@ impl Windows {
     }
 
     fn contents(&mut self) -> &mut Contents {
-        &mut self.open.get_or_insert_with(|| (usize::MAX, Contents::default())).1
+        &mut self
+            .open
+            .get_or_insert_with(|| (usize::MAX, Contents::default()))
+            .1
     }
 
     /// Checks the open layout and drops what was kept of it.

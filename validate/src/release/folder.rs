@@ -9,10 +9,10 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::bagit::{Bag, BagFile, DATA};
-use super::tables::{self, Summaries};
 use super::hashing::hash_reader;
 use super::names::NameChecks;
 use super::report::{check, Problems};
+use super::tables::{self, Summaries};
 use super::MAX_TAG_FILE_BYTES;
 
 /// Walks the bag at `root` and reads what the checks need; `fast` leaves out the hashing.

@@ -52,7 +52,9 @@ pub fn check_split(
                     own.add(
                         check::SPLIT,
                         BAG_INFO,
-                        format!("part {k} of the release is duplicated: {what} (Bag-Count {k} in both)"),
+                        format!(
+                            "part {k} of the release is duplicated: {what} (Bag-Count {k} in both)"
+                        ),
                     );
                 }
             }
@@ -140,7 +142,10 @@ mod tests {
         let (problems, notes) = check_split(&[("a", &one)], false);
         assert_eq!(
             messages(&problems),
-            ["a: part 2 of 3 of g not given", "a: part 3 of 3 of g not given"]
+            [
+                "a: part 2 of 3 of g not given",
+                "a: part 3 of 3 of g not given"
+            ]
         );
         assert!(notes.is_empty());
         let (problems, notes) = check_split(&[("a", &one)], true);

@@ -274,7 +274,10 @@ pub fn check_tables(bag: &Bag, summaries: &Summaries, fast: bool, p: &mut Proble
     }
     for file in run_files {
         let rest = &file[RUNS.len()..];
-        let Some(id) = rest.strip_suffix("/run.json").filter(|id| !id.contains('/')) else {
+        let Some(id) = rest
+            .strip_suffix("/run.json")
+            .filter(|id| !id.contains('/'))
+        else {
             p.add(
                 check::TABLES,
                 file,
@@ -305,7 +308,11 @@ pub fn check_tables(bag: &Bag, summaries: &Summaries, fast: bool, p: &mut Proble
                 format!("no string run_id, expected {id:?} (its folder's name)"),
             ),
             Some(Summary::RunJson(Err(why))) => p.add(check::TABLES, file, why.clone()),
-            _ => p.add(check::TABLES, file, "could not be read (too large or unreadable)"),
+            _ => p.add(
+                check::TABLES,
+                file,
+                "could not be read (too large or unreadable)",
+            ),
         }
     }
 }
