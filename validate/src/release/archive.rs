@@ -504,3 +504,67 @@ fn report_tar_error(e: &TarError, entry: &str, p: &mut Problems) {
     };
     p.add(check::ARCHIVE, entry, format!("{what}: {e}"));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(name: &str, size: usize, flag: u8) -> Vec<u8> {
+        let mut b = vec![0u8; 512];
+        b[..name.len()].copy_from_slice(name.as_bytes());
+        b[100..107].copy_from_slice(b"0000644");
+        b[108..115].copy_from_slice(b"0000000");
+        b[116..123].copy_from_slice(b"0000000");
+        b[124..135].copy_from_slice(format!("{size:011o}").as_bytes());
+        b[136..147].copy_from_slice(b"00000000000");
+        b[156] = flag;
+        b[257..263].copy_from_slice(b"ustar\0");
+        b[263..265].copy_from_slice(b"00");
+        b[148..156].copy_from_slice(b"        ");
+        let sum: u64 = b.iter().map(|&x| u64::from(x)).sum();
+        b[148..155].copy_from_slice(format!("{sum:06o}\0").as_bytes());
+        b
+    }
+
+    fn tar(entries: &[(&str, &[u8])]) -> Vec<u8> {
+        let mut out = Vec::new();
+        for (name, data) in entries {
+            let flag = if name.ends_with('/') { b'5' } else { b'0' };
+            out.extend(header(name, data.len(), flag));
+            out.extend_from_slice(data);
+            out.resize(out.len().div_ceil(512) * 512, 0);
+        }
+        out.resize(out.len() + 1024, 0);
+        out
+    }
+
+    #[test]
+    fn a_layout_folder_in_two_pieces_is_reported_and_tables_are_summarised() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("b.tar");
+        let bytes = tar(&[
+            ("b/", b""),
+            ("b/data/nuscenes/v1.0-x/scene.json", b"[]"),
+            ("b/data/runs/r/run.json", br#"{"run_id": "r"}"#),
+            ("b/data/nuscenes/v1.0-x/log.json", b"[]"),
+            ("b/release.json", b"{}"),
+        ]);
+        std::fs::write(&path, bytes).expect("write");
+        let mut p = Problems::new("b.tar");
+        let read = read_archive(&path, &ReleaseOptions::default(), &mut p).expect("reads");
+        let found = p.into_vec();
+        assert!(
+            found.iter().any(|f| f.check == "layout nuscenes"
+                && f.path == "b/data/nuscenes/v1.0-x/log.json"
+                && f.message.contains("not together")),
+            "{found:?}"
+        );
+        assert_eq!(read.layout_checks, ["layout nuscenes"]);
+        assert_eq!(
+            read.summaries.get("data/runs/r/run.json"),
+            Some(&tables::Summary::RunJson(Ok(Some("r".into()))))
+        );
+        assert!(read.bag.tags.contains_key("release.json"));
+        assert_eq!(read.bag.files.len(), 4);
+    }
+}
