@@ -25,6 +25,8 @@ use crate::tree::Tree;
 const ZSTD_MAGIC: [u8; 4] = [0x28, 0xB5, 0x2F, 0xFD];
 /// Room for the tag files, headers and padding beyond Payload-Oxum's octets.
 const TAG_ALLOWANCE_BYTES: u64 = 64 << 20;
+/// The read buffer under the tar reader (zstd's recommended input size, 128 KiB).
+const READ_BUFFER_BYTES: usize = 128 << 10;
 /// Room per payload file for its header, pax records and padding.
 const PER_FILE_ALLOWANCE_BYTES: u64 = 4096;
 
@@ -141,7 +143,10 @@ pub fn read_archive(
         path: path.display().to_string(),
         source,
     })?;
-    let mut buffered = BufReader::with_capacity(CHUNK_BYTES, file);
+    // Small next to a chunk: TarStream's header reads are served from it, while a chunk's data
+    // read finds it empty and goes straight from the file into the chunk (a BufReader copies
+    // only when it holds bytes or the read is smaller than its capacity).
+    let mut buffered = BufReader::with_capacity(READ_BUFFER_BYTES, file);
     let head = buffered
         .fill_buf()
         .map_err(|source| ReleaseError::Open {
