@@ -109,6 +109,8 @@ license = "CC-BY-4.0"
 url = "https://example.org/bench"
 creators = [{{ name = "bench", affiliation = "bench" }}]
 date_published = 2026-12-16
+[layouts]
+include = [{layouts}]
 [archive]
 compression = "none"
 """
@@ -116,7 +118,7 @@ compression = "none"
 
 def memory(a, dir, counts):
     """Peak RSS of validate release on releases of 1 and N runs."""
-    base = os.path.join(dir, "mem-runs", "r0")
+    base = os.path.join(dir, f"mem-runs-{a.run_seconds:g}", "r0")
     os.makedirs(base, exist_ok=True)
     if not os.path.exists(os.path.join(base, "run.bag")):
         subprocess.run([a.bin, "synth", os.path.join(base, "run.bag"), "--format", "ros1",
@@ -124,21 +126,23 @@ def memory(a, dir, counts):
                        stdout=subprocess.DEVNULL)
     toml = open(os.path.join(base, "run.run.toml")).read()
     rows = []
+    layouts = ", ".join(f'"{l}"' for l in a.memory_layouts.split(","))
+    tag = hashlib.sha256(f"{a.run_seconds} {layouts}".encode()).hexdigest()[:8]
     for n in counts:
         manifests = []
         for k in range(n):
-            d = os.path.join(dir, "mem-runs", f"r{k}")
+            d = os.path.join(os.path.dirname(base), f"r{k}")
             os.makedirs(d, exist_ok=True)
             if k:
                 if not os.path.exists(os.path.join(d, "run.bag")):
                     os.link(os.path.join(base, "run.bag"), os.path.join(d, "run.bag"))
                 with open(os.path.join(d, "run.run.toml"), "w") as f:
                     f.write(toml.replace('id = "synth-day"', f'id = "synth-day-{k}"'))
-            manifests.append(f'"mem-runs/r{k}/run.run.toml"')
-        rel = os.path.join(dir, f"mem{n}.toml")
+            manifests.append(f'"{os.path.relpath(d, dir)}/run.run.toml"')
+        rel = os.path.join(dir, f"mem{n}-{tag}.toml")
         with open(rel, "w") as f:
-            f.write(RELEASE_TOML.format(runs=", ".join(manifests), n=n))
-        dist = os.path.join(dir, f"mem-dist-{n}")
+            f.write(RELEASE_TOML.format(runs=", ".join(manifests), n=n, layouts=layouts))
+        dist = os.path.join(dir, f"mem-dist-{n}-{tag}")
         tar = os.path.join(dist, f"mem{n}-1.0.0.tar")
         if not os.path.exists(tar):
             shutil.rmtree(dist, ignore_errors=True)
@@ -154,10 +158,14 @@ def memory(a, dir, counts):
         wall, cpu = best([a.bin, "validate", "release", tar], 1)
         rows.append({
             "runs": n,
+            "layouts": a.memory_layouts,
             "tar_MB": round(os.path.getsize(tar) / 1e6, 1),
             "tables_files": len(tables),
             "tables_total_MB": round(sum(tables) / 1e6, 2),
             "largest_table_MB": round(max(tables) / 1e6, 2),
+            "manifests_MB": round(sum(os.path.getsize(os.path.join(os.path.dirname(bag), m))
+                                      for m in ("manifest-sha256.txt", "manifest-sha512.txt")) / 1e6, 1),
+            "payload_files": sum(1 for _ in open(os.path.join(os.path.dirname(bag), "manifest-sha256.txt"))),
             "validate_release_peak_rss_MB": round(rss / 1024, 1),
             "validate_release_s": round(wall, 2),
         })
@@ -182,6 +190,8 @@ def main():
     ap.add_argument("--bin", default=IRISPATH, help="the irispath binary (default: the release build)")
     ap.add_argument("--memory-runs", default=None, help="e.g. 1,8: the memory rows only")
     ap.add_argument("--run-seconds", type=float, default=10.0, help="length of the run of --memory-runs")
+    ap.add_argument("--memory-layouts", default="kitti-raw,kitti-odometry,nuscenes,pairs,labels",
+                    help="the layouts of the --memory-runs releases")
     a = ap.parse_args()
     dir = a.keep or tempfile.mkdtemp(prefix="validate-release-bench-")
     os.makedirs(dir, exist_ok=True)

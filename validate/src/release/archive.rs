@@ -295,9 +295,10 @@ pub fn read_archive(
         let summary = !options.fast && tables::summarised(rest);
         let mut facts = (in_window || tag || summary).then(|| FactsBuilder::new(rest, entry.size));
         let mut failed = None;
+        let mut left = entry.size;
         loop {
             let mut buf = match &hasher {
-                Some(h) => h.buffer(),
+                Some(h) => h.buffer(left.max(1)),
                 None => std::mem::take(&mut scratch),
             };
             let n = match fill(&mut stream, &mut buf) {
@@ -313,6 +314,7 @@ pub fn read_archive(
                 }
                 break;
             }
+            left = left.saturating_sub(n as u64);
             if let Some(f) = facts.as_mut() {
                 f.feed(&buf[..n]);
             }

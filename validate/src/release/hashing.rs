@@ -16,6 +16,8 @@ use super::digest::{Sha256, Sha512};
 pub const CHUNK_BYTES: usize = 1 << 20;
 /// Chunks queued per worker before the reader waits.
 const QUEUE_CHUNKS: usize = 64;
+/// Free chunk buffers kept for reuse (the others are freed once hashed).
+const RECYCLED_CHUNKS: usize = 8;
 /// Files up to this size are hashed whole by one worker (both digests), so that the queue holds
 /// all of one while the next streams to another worker; larger ones are split by digest.
 const WHOLE_FILE_BYTES: u64 = (QUEUE_CHUNKS * CHUNK_BYTES) as u64;
@@ -158,7 +160,7 @@ pub struct StreamHasher {
 impl StreamHasher {
     /// Starts `threads` workers (at least one).
     pub fn new(threads: usize) -> Self {
-        let (recycle, recycled) = mpsc::sync_channel(QUEUE_CHUNKS * (threads.max(1) + 1));
+        let (recycle, recycled) = mpsc::sync_channel(RECYCLED_CHUNKS);
         let workers = (0..threads.max(1))
             .map(|_| {
                 let (jobs, queue) = mpsc::sync_channel::<Job>(QUEUE_CHUNKS);
@@ -179,8 +181,13 @@ impl StreamHasher {
         }
     }
 
-    /// A chunk buffer of [`CHUNK_BYTES`] to fill (recycled when one is free: not zeroed again).
-    pub fn buffer(&self) -> Vec<u8> {
+    /// A buffer for the next `left` bytes of an entry: a chunk of [`CHUNK_BYTES`] (recycled when
+    /// one is free: not zeroed again), or one of `left` bytes for the end of an entry shorter
+    /// than a chunk, so that a queue of small files holds their bytes, not a chunk each.
+    pub fn buffer(&self, left: u64) -> Vec<u8> {
+        if left < CHUNK_BYTES as u64 {
+            return vec![0u8; left as usize];
+        }
         match self.recycled.try_recv() {
             Ok(buffer) if buffer.len() == CHUNK_BYTES => buffer,
             _ => vec![0u8; CHUNK_BYTES],
@@ -288,6 +295,16 @@ fn update(
     }
 }
 
+/// Hands a chunk-sized buffer back to the reader once no digest needs it (smaller ones are
+/// freed).
+fn recycle_chunk(recycle: &SyncSender<Vec<u8>>, chunk: Arc<Vec<u8>>) {
+    if let Ok(buffer) = Arc::try_unwrap(chunk) {
+        if buffer.len() == CHUNK_BYTES {
+            let _ = recycle.try_send(buffer);
+        }
+    }
+}
+
 fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algorithm, Vec<u8>)> {
     let mut open: HashMap<(usize, Algorithm), Hasher> = HashMap::new();
     let mut done = Vec::new();
@@ -302,9 +319,7 @@ fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algor
             }
             Job::Data(id, algorithm, (chunk, len)) => {
                 update(&mut open, id, algorithm, &chunk[..len]);
-                if let Ok(buffer) = Arc::try_unwrap(chunk) {
-                    let _ = recycle.try_send(buffer);
-                }
+                recycle_chunk(&recycle, chunk);
             }
             Job::Both(id, (chunk, len)) => {
                 // Both digests over each slice while it is in the core's cache.
@@ -313,9 +328,7 @@ fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algor
                         update(&mut open, id, algorithm, slice);
                     }
                 }
-                if let Ok(buffer) = Arc::try_unwrap(chunk) {
-                    let _ = recycle.try_send(buffer);
-                }
+                recycle_chunk(&recycle, chunk);
             }
             Job::Done(id, algorithm) => match open.remove(&(id, algorithm)) {
                 Some(Hasher::Sha256(h)) => done.push((id, algorithm, h.finalize().to_vec())),
