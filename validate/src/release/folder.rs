@@ -12,6 +12,7 @@ use super::bagit::{Bag, BagFile, DATA};
 use super::hashing::hash_reader;
 use super::names::NameChecks;
 use super::report::{check, Problems};
+use super::tables::{self, Summaries};
 use super::MAX_TAG_FILE_BYTES;
 
 /// Walks the bag at `root` and reads what the checks need; `fast` leaves out the hashing.
@@ -114,4 +115,18 @@ fn walk(
             );
         }
     }
+}
+
+/// The summaries of the bag's tables beside the layouts, read one at a time.
+pub fn summarise(root: &Path, bag: &Bag) -> Summaries {
+    let mut out = Summaries::new();
+    for (rel, file) in &bag.files {
+        if !tables::summarised(rel) || file.size > MAX_TAG_FILE_BYTES {
+            continue;
+        }
+        if let Ok(bytes) = fs::read(root.join(rel)) {
+            out.insert(rel.clone(), tables::summarise(rel, &bytes));
+        }
+    }
+    out
 }

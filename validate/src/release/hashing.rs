@@ -16,9 +16,13 @@ use super::digest::{Sha256, Sha512};
 pub const CHUNK_BYTES: usize = 1 << 20;
 /// Chunks queued per worker before the reader waits.
 const QUEUE_CHUNKS: usize = 64;
+/// Free chunk buffers kept for reuse (the others are freed once hashed).
+const RECYCLED_CHUNKS: usize = 8;
 /// Files up to this size are hashed whole by one worker (both digests), so that the queue holds
 /// all of one while the next streams to another worker; larger ones are split by digest.
 const WHOLE_FILE_BYTES: u64 = (QUEUE_CHUNKS * CHUNK_BYTES) as u64;
+/// Bytes fed to one digest, then the other, when one worker computes both (L1/L2-sized).
+const BOTH_SLICE_BYTES: usize = 32 << 10;
 /// sha512 costs about this many times sha256 per byte where the CPU has SHA-NI.
 const SHA512_WEIGHT: u64 = 2;
 
@@ -126,11 +130,15 @@ enum Hasher {
     Sha512(Sha512),
 }
 
+/// A chunk buffer (always [`CHUNK_BYTES`] long, so that a recycled one is refilled without
+/// being zeroed again) and how many of its bytes are data.
+type Chunk = (Arc<Vec<u8>>, usize);
+
 enum Job {
     Start(usize, Algorithm),
-    Data(usize, Algorithm, Arc<Vec<u8>>),
+    Data(usize, Algorithm, Chunk),
     /// The next bytes for both digests of a file, on one worker.
-    Both(usize, Arc<Vec<u8>>),
+    Both(usize, Chunk),
     Done(usize, Algorithm),
 }
 
@@ -152,7 +160,7 @@ pub struct StreamHasher {
 impl StreamHasher {
     /// Starts `threads` workers (at least one).
     pub fn new(threads: usize) -> Self {
-        let (recycle, recycled) = mpsc::sync_channel(QUEUE_CHUNKS * (threads.max(1) + 1));
+        let (recycle, recycled) = mpsc::sync_channel(RECYCLED_CHUNKS);
         let workers = (0..threads.max(1))
             .map(|_| {
                 let (jobs, queue) = mpsc::sync_channel::<Job>(QUEUE_CHUNKS);
@@ -173,14 +181,16 @@ impl StreamHasher {
         }
     }
 
-    /// A chunk buffer to fill (recycled when one is free).
-    pub fn buffer(&self) -> Vec<u8> {
+    /// A buffer for the next `left` bytes of an entry: a chunk of [`CHUNK_BYTES`] (recycled when
+    /// one is free: not zeroed again), or one of `left` bytes for the end of an entry shorter
+    /// than a chunk, so that a queue of small files holds their bytes, not a chunk each.
+    pub fn buffer(&self, left: u64) -> Vec<u8> {
+        if left < CHUNK_BYTES as u64 {
+            return vec![0u8; left as usize];
+        }
         match self.recycled.try_recv() {
-            Ok(mut buffer) => {
-                buffer.clear();
-                buffer
-            }
-            Err(_) => Vec::with_capacity(CHUNK_BYTES),
+            Ok(buffer) if buffer.len() == CHUNK_BYTES => buffer,
+            _ => vec![0u8; CHUNK_BYTES],
         }
     }
 
@@ -214,15 +224,17 @@ impl StreamHasher {
         id
     }
 
-    /// Hands the next bytes of entry `id` to its workers.
-    pub fn feed(&self, id: usize, chunk: Vec<u8>) {
+    /// Hands the first `len` bytes of `chunk` (a [`StreamHasher::buffer`]), the next bytes of
+    /// entry `id`, to its workers.
+    pub fn feed(&self, id: usize, chunk: Vec<u8>, len: usize) {
         let (a, b) = self.assigned[id];
+        let len = len.min(chunk.len());
         let chunk = Arc::new(chunk);
         if a == b {
-            return self.send(a, Job::Both(id, chunk));
+            return self.send(a, Job::Both(id, (chunk, len)));
         }
-        self.send(a, Job::Data(id, Algorithm::Sha256, chunk.clone()));
-        self.send(b, Job::Data(id, Algorithm::Sha512, chunk));
+        self.send(a, Job::Data(id, Algorithm::Sha256, (chunk.clone(), len)));
+        self.send(b, Job::Data(id, Algorithm::Sha512, (chunk, len)));
     }
 
     /// Ends entry `id`.
@@ -283,6 +295,16 @@ fn update(
     }
 }
 
+/// Hands a chunk-sized buffer back to the reader once no digest needs it (smaller ones are
+/// freed).
+fn recycle_chunk(recycle: &SyncSender<Vec<u8>>, chunk: Arc<Vec<u8>>) {
+    if let Ok(buffer) = Arc::try_unwrap(chunk) {
+        if buffer.len() == CHUNK_BYTES {
+            let _ = recycle.try_send(buffer);
+        }
+    }
+}
+
 fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algorithm, Vec<u8>)> {
     let mut open: HashMap<(usize, Algorithm), Hasher> = HashMap::new();
     let mut done = Vec::new();
@@ -295,19 +317,18 @@ fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algor
                 };
                 open.insert((id, algorithm), hasher);
             }
-            Job::Data(id, algorithm, chunk) => {
-                update(&mut open, id, algorithm, &chunk);
-                if let Ok(buffer) = Arc::try_unwrap(chunk) {
-                    let _ = recycle.try_send(buffer);
-                }
+            Job::Data(id, algorithm, (chunk, len)) => {
+                update(&mut open, id, algorithm, &chunk[..len]);
+                recycle_chunk(&recycle, chunk);
             }
-            Job::Both(id, chunk) => {
-                for algorithm in Algorithm::ALL {
-                    update(&mut open, id, algorithm, &chunk);
+            Job::Both(id, (chunk, len)) => {
+                // Both digests over each slice while it is in the core's cache.
+                for slice in chunk[..len].chunks(BOTH_SLICE_BYTES) {
+                    for algorithm in Algorithm::ALL {
+                        update(&mut open, id, algorithm, slice);
+                    }
                 }
-                if let Ok(buffer) = Arc::try_unwrap(chunk) {
-                    let _ = recycle.try_send(buffer);
-                }
+                recycle_chunk(&recycle, chunk);
             }
             Job::Done(id, algorithm) => match open.remove(&(id, algorithm)) {
                 Some(Hasher::Sha256(h)) => done.push((id, algorithm, h.finalize().to_vec())),
