@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
-use crate::{CameraModel, ExtrinsicGraph};
+use crate::{CalibError, CameraModel, ExtrinsicGraph};
 
 /// A rig calibration: the extrinsic graph plus camera models keyed by their optical frame.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -16,6 +16,25 @@ pub struct Calibration {
     pub cameras: BTreeMap<String, CameraModel>,
     /// Where it came from, for reports (the YAML format's `rig`).
     pub source: String,
+    /// How each transform was obtained, keyed by the transform's child frame (in a tf tree
+    /// every frame but the root is the child of exactly one transform). Optional: formats
+    /// other than the YAML do not carry it.
+    #[serde(default)]
+    pub provenance: BTreeMap<String, Provenance>,
+}
+
+/// How a transform was obtained and how far it can be trusted.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// How it was obtained (`cad`, `datasheet`, `tape measure`, `targetless calibration`...).
+    pub method: String,
+    /// When, `YYYY-MM-DD`.
+    pub date: String,
+    /// One-sigma uncertainty of the translation along the parent's x, y, z axes, metres.
+    pub sigma_translation_m: [f64; 3],
+    /// One-sigma uncertainty of the rotation about the parent's x, y, z axes (roll, pitch,
+    /// yaw), degrees.
+    pub sigma_rotation_deg: [f64; 3],
 }
 
 impl Calibration {
@@ -25,7 +44,41 @@ impl Calibration {
             graph: ExtrinsicGraph::new(),
             cameras: BTreeMap::new(),
             source: source.into(),
+            provenance: BTreeMap::new(),
         }
+    }
+
+    /// The same calibration with frames renamed by `names` (frames not in it keep their
+    /// name), in the graph, the camera keys and the provenance. Fails where two frames would
+    /// get one name.
+    pub fn renamed(&self, names: &BTreeMap<String, String>) -> Result<Calibration, CalibError> {
+        let new = |f: &str| names.get(f).cloned().unwrap_or_else(|| f.to_owned());
+        let mut taken: BTreeMap<String, String> = BTreeMap::new();
+        for f in self.graph.frames().iter().chain(self.cameras.keys()) {
+            if let Some(other) = taken.insert(new(f), f.clone()) {
+                if &other != f {
+                    return Err(CalibError::Rename {
+                        reason: format!("`{other}` and `{f}` would both be named `{}`", new(f)),
+                    });
+                }
+            }
+        }
+        let mut out = Calibration::new(self.source.clone());
+        for e in self.graph.edges() {
+            out.graph
+                .try_insert(&new(&e.parent), &new(&e.child), e.child_in_parent)?;
+        }
+        out.cameras = self
+            .cameras
+            .iter()
+            .map(|(f, c)| (new(f), c.clone()))
+            .collect();
+        out.provenance = self
+            .provenance
+            .iter()
+            .map(|(f, p)| (new(f), p.clone()))
+            .collect();
+        Ok(out)
     }
 
     /// Whether `other` holds the same source, edges (same frames, same order) and cameras,
@@ -48,7 +101,21 @@ impl Calibration {
                 .iter()
                 .zip(&other.cameras)
                 .all(|((fa, a), (fb, b))| fa == fb && cameras_close(a, b, tolerance));
-        self.source == other.source && edges_match && cameras_match
+        let provenance_match = self.provenance.len() == other.provenance.len()
+            && self
+                .provenance
+                .iter()
+                .zip(&other.provenance)
+                .all(|((fa, a), (fb, b))| {
+                    let numbers_close = a
+                        .sigma_translation_m
+                        .iter()
+                        .chain(&a.sigma_rotation_deg)
+                        .zip(b.sigma_translation_m.iter().chain(&b.sigma_rotation_deg))
+                        .all(|(x, y)| (x - y).abs() <= tolerance);
+                    fa == fb && a.method == b.method && a.date == b.date && numbers_close
+                });
+        self.source == other.source && edges_match && cameras_match && provenance_match
     }
 }
 

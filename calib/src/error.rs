@@ -114,6 +114,57 @@ pub enum CalibError {
         /// Why.
         reason: String,
     },
+    /// Frames that cannot be renamed as asked.
+    #[error("renaming frames: {reason}")]
+    Rename {
+        /// Why.
+        reason: String,
+    },
+    /// A calibration YAML that breaks its schema (schemas/calibration.schema.json): every
+    /// problem at once, each with its key path.
+    #[error("calibration YAML: {} problem{}:\n{}", .problems.len(), if .problems.len() == 1 { "" } else { "s" }, .problems.iter().map(|p| format!("  {p}")).collect::<Vec<_>>().join("\n"))]
+    Schema {
+        /// `key: what was expected`, one per problem, sorted.
+        problems: Vec<String>,
+    },
+    /// A problem with a file: its name, then the problem.
+    #[error("{file}: {source}")]
+    File {
+        /// The file (or folder).
+        file: String,
+        /// What is wrong with it.
+        #[source]
+        source: Box<CalibError>,
+    },
+    /// A file that could not be read or written.
+    #[error("{file}: {message}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The system's message.
+        message: String,
+    },
+    /// A calibration file in one of the exchange formats (ROS camera_info, Kalibr, URDF) with
+    /// a missing or malformed entry.
+    #[error("{format}{}: {key}: {message}", line_part(.line))]
+    Format {
+        /// The format, e.g. `Kalibr camchain`.
+        format: &'static str,
+        /// 1-based line, where known.
+        line: Option<usize>,
+        /// Key path or element of the entry.
+        key: String,
+        /// What was expected and what was found.
+        message: String,
+    },
+    /// A calibration that a format cannot express at all.
+    #[error("cannot write {format}: {reason}")]
+    Export {
+        /// The format.
+        format: &'static str,
+        /// Why.
+        reason: String,
+    },
     /// A calibration that the KITTI files cannot express.
     #[error("cannot write KITTI calibration: {reason}")]
     KittiExport {

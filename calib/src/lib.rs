@@ -32,11 +32,14 @@ pub mod camera;
 mod error;
 pub mod formats;
 pub mod graph;
+pub mod reference;
 
-pub use calibration::Calibration;
+pub use calibration::{Calibration, Provenance};
 pub use camera::{CameraModel, Distortion};
 pub use error::CalibError;
+pub use formats::convert::Format;
 pub use formats::kitti::{read_kitti, write_kitti, KittiCalibFiles, KittiFrameNames};
 pub use formats::ros::from_ros;
-pub use formats::yaml::{read_yaml, write_yaml};
+pub use formats::yaml::{check_yaml, load_yaml, read_yaml, write_yaml};
 pub use graph::{Edge, ExtrinsicGraph};
+pub use reference::{reference, reference_for};

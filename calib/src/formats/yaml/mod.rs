@@ -26,9 +26,11 @@
 
 mod node;
 mod read;
-mod write;
+mod schema;
+pub(crate) mod write;
 
 pub use read::read_yaml;
+pub use schema::{check_yaml, load_yaml, CALIBRATION_SCHEMA};
 pub use write::write_yaml;
 
 /// The format version this crate reads and writes.

@@ -7,10 +7,24 @@ use serde_yaml::Value;
 
 use super::node::{error_at, Map, Node};
 use super::{FORMAT_VERSION, MODEL_EQUIDISTANT, MODEL_NONE, MODEL_PLUMB_BOB, QUATERNION_TOLERANCE};
+use crate::calibration::Provenance;
 use crate::{CalibError, Calibration, CameraModel, Distortion};
 
 const TOP_KEYS: &[&str] = &["version", "rig", "transforms", "cameras"];
-const TRANSFORM_KEYS: &[&str] = &["parent", "child", "translation", "rotation", "rpy_deg"];
+const TRANSFORM_KEYS: &[&str] = &[
+    "parent",
+    "child",
+    "translation",
+    "rotation",
+    "rpy_deg",
+    "provenance",
+];
+const PROVENANCE_KEYS: &[&str] = &[
+    "method",
+    "date",
+    "sigma_translation_m",
+    "sigma_rotation_deg",
+];
 const CAMERA_KEYS: &[&str] = &["width", "height", "model", "K", "D"];
 
 /// Reads a calibration from the YAML format described in the crate README; `rig` becomes
@@ -80,8 +94,52 @@ fn read_transforms(top: &Map<'_>, cal: &mut Calibration) -> Result<(), CalibErro
         cal.graph
             .try_insert(parent, child, pose)
             .map_err(|e| node.error(e.to_string()))?;
+        if let Some(p) = map.get("provenance") {
+            if cal.provenance.contains_key(child) {
+                return Err(p.error(format!(
+                    "a provenance for child `{child}` is already given (provenance is kept per \
+                     child frame, as in a tf tree)"
+                )));
+            }
+            cal.provenance
+                .insert(child.to_owned(), read_provenance(&p)?);
+        }
     }
     Ok(())
+}
+
+fn read_provenance(node: &Node<'_>) -> Result<Provenance, CalibError> {
+    let map = node.mapping(PROVENANCE_KEYS)?;
+    let method = map.required("method", "how the transform was obtained (a string)")?;
+    let method = method.string("how the transform was obtained (a string)")?;
+    let date_what = "the date as YYYY-MM-DD (a string)";
+    let date_node = map.required("date", date_what)?;
+    let date = date_node.string(date_what)?;
+    let is_date = date.len() == 10
+        && date.char_indices().all(|(i, c)| {
+            if i == 4 || i == 7 {
+                c == '-'
+            } else {
+                c.is_ascii_digit()
+            }
+        });
+    if !is_date {
+        return Err(date_node.error(format!("expected {date_what}, found {date:?}")));
+    }
+    let sigmas = |key: &str, what: &str| -> Result<[f64; 3], CalibError> {
+        let n = map.required(key, &format!("3 numbers ({what})"))?;
+        let v = n.numbers(Some(3), what)?;
+        if v.iter().any(|x| *x < 0.0) {
+            return Err(n.error(format!("expected 3 numbers >= 0 ({what})")));
+        }
+        Ok([v[0], v[1], v[2]])
+    };
+    Ok(Provenance {
+        method: method.to_owned(),
+        date: date.to_owned(),
+        sigma_translation_m: sigmas("sigma_translation_m", "x y z, metres")?,
+        sigma_rotation_deg: sigmas("sigma_rotation_deg", "roll pitch yaw, degrees")?,
+    })
 }
 
 /// `rotation` (quaternion x y z w) or `rpy_deg` (roll pitch yaw, degrees), exactly one.

@@ -36,6 +36,27 @@ fn write_all(out: &mut String, cal: &Calibration) -> std::fmt::Result {
         writeln!(out, "    child: {}", scalar(&edge.child))?;
         writeln!(out, "    translation: {}", list(t.iter().copied()))?;
         writeln!(out, "    rotation: {}", list(q.iter().copied()))?;
+        let first_with_child = cal
+            .graph
+            .edges()
+            .iter()
+            .position(|e| e.child == edge.child)
+            .is_some_and(|i| std::ptr::eq(&cal.graph.edges()[i], edge));
+        if let (Some(p), true) = (cal.provenance.get(&edge.child), first_with_child) {
+            writeln!(out, "    provenance:")?;
+            writeln!(out, "      method: {}", scalar(&p.method))?;
+            writeln!(out, "      date: {}", scalar(&p.date))?;
+            writeln!(
+                out,
+                "      sigma_translation_m: {}",
+                list(p.sigma_translation_m)
+            )?;
+            writeln!(
+                out,
+                "      sigma_rotation_deg: {}",
+                list(p.sigma_rotation_deg)
+            )?;
+        }
     }
     if cal.cameras.is_empty() {
         writeln!(out, "cameras: {{}}")?;
@@ -69,7 +90,7 @@ fn list(values: impl IntoIterator<Item = f64>) -> String {
 }
 
 /// A float in the shortest form that parses back to the same bits (`1.0`, `0.45`, `1e-20`).
-pub(super) fn number(v: f64) -> String {
+pub(crate) fn number(v: f64) -> String {
     if v.is_nan() {
         ".nan".to_owned()
     } else if v.is_infinite() {
@@ -80,7 +101,7 @@ pub(super) fn number(v: f64) -> String {
 }
 
 /// A string as a YAML scalar: plain where that is unambiguous, else double-quoted.
-pub(super) fn scalar(s: &str) -> String {
+pub(crate) fn scalar(s: &str) -> String {
     let plain_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '/' | '-');
     let starts_well = s
         .chars()
