@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::{load_yaml, CalibError, Calibration};
+use crate::{load_yaml, CalibError, Calibration, CameraModel};
 
 /// `manifests/copernicus/calibration.yaml`, bundled in the binary.
 pub const REFERENCE_YAML: &str = include_str!("../../manifests/copernicus/calibration.yaml");
@@ -66,4 +66,32 @@ pub fn reference_for(
         }
     }
     cal.renamed(&names)
+}
+
+/// `camera` for images of `width` x `height` taken through the same lens (a binned or
+/// resized image): focal lengths scaled by `width / camera.width`, the principal point's
+/// offset from the image centre scaled likewise (the synthetic rig's rule), distortion
+/// unchanged (it acts on normalised coordinates). The same camera where the size is its own.
+pub fn scaled_camera(
+    camera: &CameraModel,
+    width: u32,
+    height: u32,
+) -> Result<CameraModel, CalibError> {
+    if (width, height) == (camera.width, camera.height) {
+        return Ok(camera.clone());
+    }
+    let s = f64::from(width) / f64::from(camera.width);
+    let centre = |n: u32| (f64::from(n) - 1.0) / 2.0;
+    let k = [
+        camera.fx * s,
+        camera.skew * s,
+        centre(width) + (camera.cx - centre(camera.width)) * s,
+        0.0,
+        camera.fy * s,
+        centre(height) + (camera.cy - centre(camera.height)) * s,
+        0.0,
+        0.0,
+        1.0,
+    ];
+    CameraModel::from_k(width, height, &k, camera.distortion.clone())
 }

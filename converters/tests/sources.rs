@@ -7,8 +7,10 @@ use common::{base_manifest, dir, fixture, manifest};
 use irispath_calib::{write_kitti, write_yaml, KittiFrameNames};
 use irispath_converters::assemble::{odometry_report, synchronise_run};
 use irispath_converters::odometry::write_tum;
-use irispath_converters::run::load_calibration;
+use irispath_converters::run::manifest::CalibrationSource;
+use irispath_converters::run::{calibration_source, load_calibration, REFERENCE_SOURCE};
 use irispath_converters::Run;
+use irispath_ingest::writer::{OutputFormat, RecordingWriter};
 use irispath_ingest::OpenOptions;
 
 fn open(name: &str, text: &str) -> Run {
@@ -202,5 +204,140 @@ fn zero_header_stamps_fall_back_to_record_time() {
     assert!(
         (rgb.offset_mean_ms.expect("mean") - 10.0).abs() < 1e-6,
         "{rgb:?}"
+    );
+}
+
+/// The role frames of the shared run in base_link: (role frame, pose) for every sensor the
+/// reference and the synthetic rig share.
+const SHARED_FRAMES: &[&str] = &[
+    "imu_link",
+    "gnss_link",
+    "velodyne",
+    "livox_mid360",
+    "livox_hap",
+    "rgb_camera_optical",
+    "ir_camera_optical",
+];
+
+fn assert_same_rig(a: &irispath_calib::Calibration, b: &irispath_calib::Calibration) {
+    for f in SHARED_FRAMES {
+        let p = a.graph.pose(f, "base_link").expect("pose a");
+        let q = b.graph.pose(f, "base_link").expect("pose b");
+        assert!(
+            (p.translation.vector - q.translation.vector).norm() < 1e-9
+                && p.rotation.angle_to(&q.rotation) < 1e-9,
+            "{f}: {p} vs {q}"
+        );
+    }
+    for f in ["rgb_camera_optical", "ir_camera_optical"] {
+        assert!(
+            irispath_calib::calibration::cameras_close(&a.cameras[f], &b.cameras[f], 1e-9),
+            "{f}: {:?} vs {:?}",
+            a.cameras[f],
+            b.cameras[f]
+        );
+    }
+}
+
+#[test]
+fn the_reference_is_the_synthetic_rig_and_is_chosen_explicitly() {
+    let recording = load_calibration(&open("rec3.toml", &base_manifest())).expect("recording");
+    let run = open(
+        "reference.toml",
+        &(base_manifest() + "\n[calibration]\nsource = \"reference\"\n"),
+    );
+    assert_eq!(calibration_source(&run), CalibrationSource::Reference);
+    let reference = load_calibration(&run).expect("reference");
+    assert_eq!(reference.source, REFERENCE_SOURCE);
+    // The synthetic rig's /tf_static and camera_info (at 128x96) are the reference's.
+    assert_same_rig(&recording, &reference);
+    assert_eq!(reference.cameras["rgb_camera_optical"].width, 128);
+    assert!(reference.graph.contains("zed_left_camera_optical"));
+    assert!(reference.provenance.contains_key("velodyne"));
+    // Where /tf_static exists and no source is given, the recording is used.
+    let default = open("default.toml", &base_manifest());
+    assert_eq!(calibration_source(&default), CalibrationSource::Recording);
+}
+
+#[test]
+fn a_run_without_tf_static_gets_the_reference_named_as_the_run() {
+    // The shared run copied without /tf_static.
+    let f = fixture();
+    let rec = irispath_ingest::Recording::open(
+        std::slice::from_ref(&f.written.recording),
+        &OpenOptions::default(),
+    )
+    .expect("open");
+    let out = dir().join("no-tf.bag");
+    let mut w = RecordingWriter::create(&out, OutputFormat::Ros1).expect("writer");
+    let mut topics = std::collections::BTreeMap::new();
+    for c in rec.connections() {
+        if c.info.topic != "/tf_static" && !topics.contains_key(&c.info.topic) {
+            let t = w
+                .add_topic(&c.info.topic, &c.info.type_name, false)
+                .expect("topic");
+            topics.insert(c.info.topic.clone(), t);
+        }
+    }
+    for m in rec.messages(None) {
+        let m = m.expect("message");
+        if let Some(t) = topics.get(&m.connection.info.topic) {
+            w.write_raw(t, m.log_time_ns, &m.data).expect("write");
+        }
+    }
+    w.finish().expect("finish");
+    let text = base_manifest().replace(
+        &f.written
+            .recording
+            .file_name()
+            .expect("name")
+            .to_string_lossy()
+            .to_string(),
+        "no-tf.bag",
+    );
+    assert!(text.contains("no-tf.bag"), "{text}");
+    // The velodyne role's frame renamed in the run: the reference follows the run.
+    let run = open(
+        "no-tf.toml",
+        &(text + "\n[calibration.frames]\nvelodyne = \"vlp32c\"\n"),
+    );
+    assert_eq!(calibration_source(&run), CalibrationSource::Reference);
+    assert_eq!(
+        irispath_converters::run::check(&run)
+            .iter()
+            .filter(|p| p.key.starts_with("calibration") || p.key.starts_with("camera_info"))
+            .count(),
+        0
+    );
+    let cal = load_calibration(&run).expect("reference");
+    assert_eq!(cal.source, REFERENCE_SOURCE);
+    assert!(cal.graph.contains("vlp32c") && !cal.graph.contains("velodyne"));
+    let recording = load_calibration(&open("rec4.toml", &base_manifest())).expect("recording");
+    let p = cal
+        .graph
+        .pose("vlp32c", "rgb_camera_optical")
+        .expect("pose");
+    let q = recording
+        .graph
+        .pose("velodyne", "rgb_camera_optical")
+        .expect("pose");
+    assert!((p.translation.vector - q.translation.vector).norm() < 1e-9);
+    // Asked for explicitly, the recording's /tf_static is still required.
+    let run = open(
+        "no-tf-recording.toml",
+        &(base_manifest().replace(
+            &f.written
+                .recording
+                .file_name()
+                .expect("n")
+                .to_string_lossy()
+                .to_string(),
+            "no-tf.bag",
+        ) + "\n[calibration]\nsource = \"recording\"\n"),
+    );
+    let err = load_calibration(&run).expect_err("no tf").to_string();
+    assert!(
+        err.contains("a /tf_static topic in the recordings"),
+        "{err}"
     );
 }

@@ -7,7 +7,9 @@ use super::Run;
 use irispath_calib::{Calibration, KittiCalibFiles, KittiFrameNames};
 use irispath_ingest::codec::decode;
 use irispath_ingest::role::SensorRole;
-use irispath_ingest::views::{message_header, CameraInfoView, MessageView, TfMessageView};
+use irispath_ingest::views::{
+    message_header, CameraInfoView, CompressedImageView, ImageView, MessageView, TfMessageView,
+};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use std::collections::BTreeMap;
 
@@ -59,16 +61,63 @@ fn topic_views<V: for<'a> MessageView<'a> + Clone + 'static>(
     Ok(out)
 }
 
+/// `Calibration::source` of the bundled reference.
+pub const REFERENCE_SOURCE: &str =
+    "bundled reference calibration (manifests/copernicus/calibration.yaml)";
+
+/// The /tf_static topic of the run: `/tf_static` itself, else the topic of the `tf` role.
+fn tf_static_topic(run: &Run) -> Option<String> {
+    run.recording
+        .connections()
+        .iter()
+        .find(|c| c.info.topic == "/tf_static")
+        .map(|c| c.info.topic.clone())
+        .or_else(|| run.roles.get(&SensorRole::Tf).map(|r| r.topic.clone()))
+}
+
+/// The calibration source a run uses: `[calibration] source` where given; otherwise the
+/// recording where it has /tf_static, else the bundled reference.
+pub fn calibration_source(run: &Run) -> CalibrationSource {
+    match run.manifest.calibration.source {
+        Some(s) => s,
+        None if tf_static_topic(run).is_some() => CalibrationSource::Recording,
+        None => CalibrationSource::Reference,
+    }
+}
+
 /// Loads the run's calibration from its configured source.
 pub fn load_calibration(run: &Run) -> Result<Calibration, CalibrationError> {
     let section = &run.manifest.calibration;
     let base = run.manifest.base();
-    match section.source {
+    match calibration_source(run) {
+        CalibrationSource::Reference => {
+            let frames = role_frames(run)?
+                .into_iter()
+                .map(|(role, frame)| (role.name().to_owned(), frame))
+                .collect();
+            let mut cal =
+                irispath_calib::reference_for(&frames, &run.manifest.odometry.frames.vehicle)?;
+            // The reference intrinsics are for the full sensor; a run recorded at another
+            // size (binned, resized: the synthetic runs) gets them scaled to its images.
+            for role in [SensorRole::Rgb, SensorRole::Ir] {
+                let Some(frame) = frames_of_role(&frames, role) else {
+                    continue;
+                };
+                let (Some(camera), Some((w, h))) = (cal.cameras.get(&frame), image_size(run, role))
+                else {
+                    continue;
+                };
+                let scaled = irispath_calib::reference::scaled_camera(camera, w, h)?;
+                cal.cameras.insert(frame, scaled);
+            }
+            cal.source = REFERENCE_SOURCE.to_owned();
+            Ok(cal)
+        }
         CalibrationSource::Yaml => {
             let path = base.join(section.path.as_deref().unwrap_or_default());
             let text = std::fs::read_to_string(&path)
                 .map_err(|e| source_err(&path.display().to_string(), e.to_string()))?;
-            let mut cal = irispath_calib::read_yaml(&text)
+            let mut cal = irispath_calib::load_yaml(&text)
                 .map_err(|e| source_err(&path.display().to_string(), e.to_string()))?;
             cal.source = path.display().to_string();
             Ok(cal)
@@ -89,14 +138,12 @@ pub fn load_calibration(run: &Run) -> Result<Calibration, CalibrationError> {
             Ok(cal)
         }
         CalibrationSource::Recording => {
-            let tf_topic = run
-                .recording
-                .connections()
-                .iter()
-                .find(|c| c.info.topic == "/tf_static")
-                .map(|c| c.info.topic.clone())
-                .or_else(|| run.roles.get(&SensorRole::Tf).map(|r| r.topic.clone()))
-                .ok_or_else(|| source_err(&run.manifest.path.display().to_string(), "a /tf_static topic in the recordings (or [calibration] source = \"yaml\" | \"kitti\")"))?;
+            let tf_topic = tf_static_topic(run).ok_or_else(|| {
+                source_err(
+                    &run.manifest.path.display().to_string(),
+                    "a /tf_static topic in the recordings (or [calibration] source = \"yaml\" | \"kitti\" | \"reference\")",
+                )
+            })?;
             let mut transforms = Vec::new();
             for m in topic_views::<TfMessageView>(run, &tf_topic, usize::MAX)? {
                 for t in m.transforms {
@@ -144,6 +191,33 @@ pub fn load_calibration(run: &Run) -> Result<Calibration, CalibrationError> {
             Ok(cal)
         }
     }
+}
+
+fn frames_of_role(frames: &BTreeMap<String, String>, role: SensorRole) -> Option<String> {
+    frames.get(role.name()).cloned().or_else(|| {
+        irispath_calib::reference::REFERENCE_ROLE_FRAMES
+            .iter()
+            .find(|(r, _)| *r == role.name())
+            .map(|(_, f)| (*f).to_owned())
+    })
+}
+
+/// Width and height of the first image of a camera role (raw or compressed), if it can be
+/// read.
+fn image_size(run: &Run, role: SensorRole) -> Option<(u32, u32)> {
+    let rt = run.roles.get(&role)?;
+    let m = run.recording.messages(Some(&rt.connections)).next()?.ok()?;
+    let schema = m.connection.schema.as_ref().ok()?;
+    let value = decode(schema, &m.data, m.connection.info.encoding).ok()?;
+    if let Ok(img) = ImageView::from_value(schema, &value) {
+        return Some((img.width, img.height));
+    }
+    let c = CompressedImageView::from_value(schema, &value).ok()?;
+    image::ImageReader::new(std::io::Cursor::new(c.data))
+        .with_guessed_format()
+        .ok()?
+        .into_dimensions()
+        .ok()
 }
 
 /// The frame of each role present: `[calibration.frames]`, else the frame_id of the role's

@@ -102,7 +102,7 @@ pub fn check(run: &Run) -> Vec<Problem> {
             }
         }
     }
-    if run.manifest.calibration.source == CalibrationSource::Recording {
+    if super::calibration::calibration_source(run) == CalibrationSource::Recording {
         for role in [SensorRole::Rgb, SensorRole::Ir] {
             if let Some(rt) = run.roles.get(&role) {
                 match camera_info_topic(&run.recording, &run.manifest, role, &rt.topic) {

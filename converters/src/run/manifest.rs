@@ -19,23 +19,26 @@ pub struct RunSection {
 }
 
 /// Where the calibration comes from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CalibrationSource {
     /// `/tf_static` and camera_info of the recordings.
-    #[default]
     Recording,
     /// A calibration YAML (manifests/ format).
     Yaml,
     /// KITTI calib files.
     Kitti,
+    /// The bundled Copernicus reference calibration, frames matched to the run's roles.
+    Reference,
 }
 
 /// The `[calibration]` table.
 #[derive(Clone, Debug, Default, Deserialize)]
 pub struct CalibrationSection {
+    /// As given; `None` (not given): the recording where it has /tf_static, else the
+    /// reference (see [`crate::run::calibration_source`]).
     #[serde(default)]
-    pub source: CalibrationSource,
+    pub source: Option<CalibrationSource>,
     pub path: Option<String>,
     #[serde(default)]
     pub frames: BTreeMap<String, String>,

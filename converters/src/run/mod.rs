@@ -10,7 +10,9 @@ pub mod metadata;
 mod roles;
 pub mod schema;
 
-pub use calibration::{load_calibration, role_frames, CalibrationError};
+pub use calibration::{
+    calibration_source, load_calibration, role_frames, CalibrationError, REFERENCE_SOURCE,
+};
 pub use check::{check, default_partners};
 pub use manifest::RunManifest;
 pub use metadata::RunMetadata;
