@@ -50,6 +50,9 @@ enum Command {
     Release(commands::release::Action),
     /// Check a KITTI raw, KITTI odometry or nuScenes folder against what its readers rely on.
     Validate(commands::validate::Args),
+    /// Rig calibrations: convert between yaml, kitti, kalibr, ros and urdf; show one.
+    #[command(subcommand)]
+    Calib(commands::calib::Action),
     /// Synthesise a run and push it through every stage that exists.
     Demo(commands::demo::Args),
 }
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
         Command::Cat(a) => commands::cat::run(a),
         Command::Synth(a) => commands::synth::run(a),
         Command::Demo(a) => commands::demo::run(a),
+        Command::Calib(a) => commands::calib::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::Convert(a) => commands::convert::run(a),
         Command::Release(a) => commands::release::run(a),

@@ -280,6 +280,11 @@ pub fn write(cal: &Calibration, format: Format) -> Result<Written, CalibError> {
         }
         Format::Kitti => {
             let cameras: Vec<String> = cal.cameras.keys().cloned().collect();
+            if cameras.is_empty() {
+                return Err(CalibError::KittiExport {
+                    reason: "no camera (KITTI's cam00 is the reference of every pose)".to_owned(),
+                });
+            }
             let names = KittiFrameNames::default();
             let lidars = lidar_frames(cal);
             let velodyne = lidars

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod calib;
 pub mod cat;
 pub mod convert;
 pub mod demo;
