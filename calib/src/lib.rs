@@ -2,7 +2,9 @@
 //! equidistant distortion), the extrinsic graph (a tf tree: "pose of frame A in frame B"
 //! through any chain of transforms), and the file formats a calibration travels in: the
 //! project's YAML ([`read_yaml`], [`write_yaml`]), KITTI raw calib files ([`read_kitti`],
-//! [`write_kitti`]) and what a ROS recording carries ([`from_ros`]).
+//! [`write_kitti`]), what a ROS recording carries ([`from_ros`]), ROS calibration files,
+//! Kalibr camchains and URDF ([`formats::convert`] between any of them), and the bundled
+//! reference calibration of the rig ([`reference()`]).
 //!
 //! Conventions: poses are `Isometry3<f64>`, "pose of child in parent" maps child coordinates
 //! to parent coordinates (x_parent = T x_child); camera frames are optical frames (z forward,

@@ -97,7 +97,52 @@ fn run_stage(manifest: &Path) -> anyhow::Result<bool> {
     print!("{}", text::sync_report(&synced.report));
     let (odometry, _, _) = odometry_report(&run, &cal, &synced)?;
     print!("{}", text::odometry_report(&odometry));
-    Ok(problems.is_empty() && odometry.unavailable.is_empty() && synced.report.complete_frames > 0)
+    let reference_ok = reference_stage(run, &cal)?;
+    Ok(problems.is_empty()
+        && odometry.unavailable.is_empty()
+        && synced.report.complete_frames > 0
+        && reference_ok)
+}
+
+/// The bundled reference calibration (`[calibration] source = "reference"`, what a run
+/// without /tf_static gets) for the same run, against the run's own /tf_static and
+/// camera_info: the synthetic rig is the reference, so they must agree.
+fn reference_stage(mut run: Run, recorded: &irispath_calib::Calibration) -> anyhow::Result<bool> {
+    use irispath_converters::run::manifest::CalibrationSource;
+    run.manifest.calibration.source = Some(CalibrationSource::Reference);
+    let reference = load_calibration(&run)?;
+    let frames = irispath_converters::run::role_frames(&run)?;
+    let vehicle = &run.manifest.odometry.frames.vehicle;
+    let (mut dt, mut dr, mut shared) = (0.0f64, 0.0f64, 0);
+    for frame in frames.values() {
+        let (Ok(a), Ok(b)) = (
+            recorded.graph.pose(frame, vehicle),
+            reference.graph.pose(frame, vehicle),
+        ) else {
+            continue;
+        };
+        dt = dt.max((a.translation.vector - b.translation.vector).norm());
+        dr = dr.max(a.rotation.angle_to(&b.rotation).to_degrees());
+        shared += 1;
+    }
+    let cameras_agree = recorded.cameras.iter().all(|(f, c)| {
+        reference
+            .cameras
+            .get(f)
+            .is_some_and(|r| irispath_calib::calibration::cameras_close(c, r, 1e-9))
+    });
+    println!(
+        "reference calibration: {} ({} frames, {} cameras, {} with provenance); against /tf_static: {} role frames, max {:.3} mm, {:.4} deg; camera models {}",
+        reference.source,
+        reference.graph.frames().len(),
+        reference.cameras.len(),
+        reference.provenance.len(),
+        shared,
+        dt * 1e3,
+        dr,
+        if cameras_agree { "equal" } else { "DIFFERENT" }
+    );
+    Ok(shared > 0 && dt < 1e-6 && dr < 1e-6 && cameras_agree)
 }
 
 /// Conversion to every layout, then the independent validators on what was written.
