@@ -93,5 +93,5 @@ pub fn scaled_camera(
         0.0,
         1.0,
     ];
-    CameraModel::from_k(width, height, &k, camera.distortion.clone())
+    CameraModel::from_k(width, height, &k, camera.distortion)
 }
