@@ -2,7 +2,9 @@
 //! equidistant distortion), the extrinsic graph (a tf tree: "pose of frame A in frame B"
 //! through any chain of transforms), and the file formats a calibration travels in: the
 //! project's YAML ([`read_yaml`], [`write_yaml`]), KITTI raw calib files ([`read_kitti`],
-//! [`write_kitti`]) and what a ROS recording carries ([`from_ros`]).
+//! [`write_kitti`]), what a ROS recording carries ([`from_ros`]), ROS calibration files,
+//! Kalibr camchains and URDF ([`formats::convert`] between any of them), and the bundled
+//! reference calibration of the rig ([`reference()`]).
 //!
 //! Conventions: poses are `Isometry3<f64>`, "pose of child in parent" maps child coordinates
 //! to parent coordinates (x_parent = T x_child); camera frames are optical frames (z forward,
@@ -32,11 +34,14 @@ pub mod camera;
 mod error;
 pub mod formats;
 pub mod graph;
+pub mod reference;
 
-pub use calibration::Calibration;
+pub use calibration::{Calibration, Provenance};
 pub use camera::{CameraModel, Distortion};
 pub use error::CalibError;
+pub use formats::convert::Format;
 pub use formats::kitti::{read_kitti, write_kitti, KittiCalibFiles, KittiFrameNames};
 pub use formats::ros::from_ros;
-pub use formats::yaml::{read_yaml, write_yaml};
+pub use formats::yaml::{check_yaml, load_yaml, read_yaml, write_yaml};
 pub use graph::{Edge, ExtrinsicGraph};
+pub use reference::{reference, reference_for};
