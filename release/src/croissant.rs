@@ -303,9 +303,23 @@ pub fn croissant(
         distribution.push(file_object(n, format, &h.digests.sha256));
     }
     let has = |l: Layout| layouts.contains(&l);
+    // A FileSet that matches no file of the bag (the labels' images of a run whose windows no
+    // camera saw) is left out: Croissant readers and `validate release` refuse an empty one.
+    let separator = glob::MatchOptions {
+        require_literal_separator: true,
+        ..glob::MatchOptions::new()
+    };
+    let matches_some = |includes: &[&str]| {
+        includes.iter().any(|pattern| {
+            glob::Pattern::new(pattern)
+                .is_ok_and(|p| payload.iter().any(|h| p.matches_with(&h.name, separator)))
+        })
+    };
+    let mut file_sets: Vec<&str> = Vec::new();
     for (layout, id, description, format, includes) in FILE_SETS {
-        if has(layout) {
+        if has(layout) && matches_some(includes) {
             distribution.push(file_set(id, description, format, includes));
+            file_sets.push(id);
         }
     }
     let tables = [
@@ -314,7 +328,7 @@ pub fn croissant(
     ];
     let mut record_sets: Vec<Value> = tables
         .into_iter()
-        .filter(|t| has(t.0))
+        .filter(|t| has(t.0) && file_sets.contains(&t.2))
         .map(|(_, id, file_set, schema, description)| {
             json!({
                 "@type": "cr:RecordSet",

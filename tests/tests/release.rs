@@ -818,3 +818,60 @@ fn copy_tree(from: &Path, to: &Path) {
         }
     }
 }
+
+/// A run so short and small that no label window is seen by a camera: its labels have no
+/// images, and the card must not describe an image FileSet that matches nothing (Croissant
+/// readers and `validate release` refuse an empty one).
+#[test]
+fn a_run_whose_labels_have_no_images_gets_no_empty_file_set() {
+    use irispath_synth::recording::{write_recording, RecordingOptions};
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path().join("runs/tiny");
+    std::fs::create_dir_all(&d).expect("mkdir");
+    let scenario =
+        irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(1.0, false, (64, 48)))
+            .expect("scenario");
+    write_recording(
+        &scenario,
+        &d.join("run.bag"),
+        &RecordingOptions {
+            format: OutputFormat::Ros1,
+            rgb_jpeg: false,
+        },
+        &|_, _| {},
+    )
+    .expect("synthetic run");
+    let manifest = dir.path().join("release.toml");
+    std::fs::write(
+        &manifest,
+        "runs = [\"runs/tiny/run.run.toml\"]\n[release]\nname = \"tiny\"\nversion = \"1\"\ndescription = \"d\"\nlicense = \"CC0-1.0\"\nurl = \"https://example.org\"\ncreators = [{ name = \"n\" }]\ndate_published = 2026-12-16\n",
+    )
+    .expect("release.toml");
+    let dist = dir.path().join("dist");
+    let s = build_with(&manifest, &dist, 2).expect("build");
+    let bag = &s.parts[0].bag;
+    let has_images = tree(&bag.join("data"))
+        .keys()
+        .any(|k| k.starts_with("labels/") && k.contains("/images/"));
+    let card: Value =
+        serde_json::from_slice(&std::fs::read(bag.join("croissant.json")).expect("card"))
+            .expect("json");
+    let sets: Vec<&str> = card["distribution"]
+        .as_array()
+        .expect("distribution")
+        .iter()
+        .filter(|d| d["@type"] == "cr:FileSet")
+        .filter_map(|d| d["@id"].as_str())
+        .collect();
+    assert!(!has_images, "the premise: no label images in this run");
+    assert!(!sets.contains(&"labels-images"), "{sets:?}");
+    assert!(sets.contains(&"labels-tables"), "{sets:?}");
+    for path in [bag.clone(), s.parts[0].archive.clone()] {
+        let report = irispath_validate::release::validate_release(
+            std::slice::from_ref(&path),
+            &irispath_validate::release::ReleaseOptions::default(),
+        )
+        .expect("validates");
+        assert!(report.valid, "{}: {report}", path.display());
+    }
+}
