@@ -455,7 +455,8 @@ fn the_release_builders_output_is_valid() {
                             part_only: true,
                             ..ReleaseOptions::default()
                         };
-                        let report = validate_release(&[path.clone()], &options).expect("runs");
+                        let report =
+                            validate_release(std::slice::from_ref(path), &options).expect("runs");
                         assert!(
                             !report.notes.is_empty(),
                             "{name}: no note of the other parts"
