@@ -36,29 +36,33 @@ fn runs() -> &'static Runs {
         let mut manifests = Vec::new();
         for (name, night) in [("day", false), ("night", true)] {
             let d = dir.path().join("runs").join(name);
-            std::fs::create_dir_all(&d).expect("mkdir");
-            use irispath_synth::recording::{write_recording, RecordingOptions};
-            let scenario = irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(
-                SECONDS, night, RGB_SIZE,
-            ))
-            .expect("scenario");
-            let w = write_recording(
-                &scenario,
-                &d.join("run.bag"),
-                &RecordingOptions {
-                    format: OutputFormat::Ros1,
-                    rgb_jpeg: false,
-                },
-                &|_, _| {},
-            )
-            .expect("synthetic run");
-            manifests.push(w.manifest);
+            manifests.push(synth_bag(&d, SECONDS, night, RGB_SIZE));
         }
         Runs {
             day: manifests[0].clone(),
             dir,
         }
     })
+}
+
+/// A synthetic ROS1 run `dir/run.bag` (raw RGB); its run.toml.
+fn synth_bag(dir: &Path, seconds: f64, night: bool, rgb_size: (u32, u32)) -> PathBuf {
+    use irispath_synth::recording::{write_recording, RecordingOptions};
+    std::fs::create_dir_all(dir).expect("mkdir");
+    let scenario =
+        irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(seconds, night, rgb_size))
+            .expect("scenario");
+    write_recording(
+        &scenario,
+        &dir.join("run.bag"),
+        &RecordingOptions {
+            format: OutputFormat::Ros1,
+            rgb_jpeg: false,
+        },
+        &|_, _| {},
+    )
+    .expect("synthetic run")
+    .manifest
 }
 
 /// Writes a release.toml in the runs' folder; `extra` is appended.
@@ -824,23 +828,8 @@ fn copy_tree(from: &Path, to: &Path) {
 /// readers and `validate release` refuse an empty one).
 #[test]
 fn a_run_whose_labels_have_no_images_gets_no_empty_file_set() {
-    use irispath_synth::recording::{write_recording, RecordingOptions};
     let dir = tempfile::tempdir().expect("tmp");
-    let d = dir.path().join("runs/tiny");
-    std::fs::create_dir_all(&d).expect("mkdir");
-    let scenario =
-        irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(1.0, false, (64, 48)))
-            .expect("scenario");
-    write_recording(
-        &scenario,
-        &d.join("run.bag"),
-        &RecordingOptions {
-            format: OutputFormat::Ros1,
-            rgb_jpeg: false,
-        },
-        &|_, _| {},
-    )
-    .expect("synthetic run");
+    synth_bag(&dir.path().join("runs/tiny"), 1.0, false, (64, 48));
     let manifest = dir.path().join("release.toml");
     std::fs::write(
         &manifest,
