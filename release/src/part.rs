@@ -258,10 +258,54 @@ pub fn load(path: &Path) -> Result<LoadedPart, Problem> {
     }
     let record: PartRecord = serde_json::from_value(v)
         .map_err(|e| Problem::new(key.as_str(), format!("a {RECORD} of this format ({e})")))?;
+    if let Some(why) = record_problem(&record) {
+        return Err(Problem::new(
+            key.as_str(),
+            format!("a consistent {RECORD}: {why}"),
+        ));
+    }
     Ok(LoadedPart {
         path: path.to_path_buf(),
         record,
     })
+}
+
+/// A run id as run.toml allows it (`^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$`): ids name output paths.
+fn valid_run_id(id: &str) -> bool {
+    let mut chars = id.chars();
+    chars.next().is_some_and(|c| c.is_ascii_alphanumeric())
+        && id.len() <= 64
+        && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'))
+}
+
+/// What makes a parsed part.json unusable before it is compared with the others (part.json is
+/// user data: the shard count sizes allocations, run ids name paths).
+fn record_problem(r: &PartRecord) -> Option<String> {
+    let max = crate::plan::MAX_SHARDS;
+    if r.shards == 0 || r.shards > max || r.shard >= r.shards {
+        return Some(format!(
+            "shard K of N with 0 <= K < N <= {max}, found {}/{}",
+            r.shard, r.shards
+        ));
+    }
+    if let Some((i, run)) = r
+        .release
+        .runs
+        .iter()
+        .enumerate()
+        .find(|(i, run)| run.index != *i)
+    {
+        return Some(format!(
+            "the release's runs numbered 0, 1, ... in order, found {} at position {i}",
+            run.index
+        ));
+    }
+    let ids = r.release.runs.iter().map(|x| x.id.as_str());
+    let ids = ids.chain(r.runs.iter().map(|x| x.id.as_str()));
+    if let Some(bad) = ids.into_iter().find(|id| !valid_run_id(id)) {
+        return Some(format!("run ids as run.toml allows them, found `{bad}`"));
+    }
+    None
 }
 
 /// Every problem of a set of parts at once: not one release, not one tool version, not one
@@ -285,7 +329,7 @@ pub fn check_set(parts: &[LoadedPart]) -> Vec<Problem> {
                 format!(
                     "`{}` with other inputs or options (release {})",
                     r.release.bag,
-                    &r.release.sha256[..12.min(r.release.sha256.len())]
+                    short(&r.release.sha256)
                 )
             };
             problems.push(Problem::new(
@@ -294,7 +338,7 @@ pub fn check_set(parts: &[LoadedPart]) -> Vec<Problem> {
                     "a part of the same release as {} (`{}`, release {}), found one of {what}",
                     key(first),
                     r0.release.bag,
-                    &r0.release.sha256[..12.min(r0.release.sha256.len())]
+                    short(&r0.release.sha256)
                 ),
             ));
         } else if r.shards != r0.shards {
@@ -381,6 +425,11 @@ pub fn check_set(parts: &[LoadedPart]) -> Vec<Problem> {
         }
     }
     problems
+}
+
+/// The first 12 characters of a release identity (part.json is user data: no byte slicing).
+fn short(sha256: &str) -> String {
+    sha256.chars().take(12).collect()
 }
 
 fn same_folder(a: &Path, b: &Path) -> bool {

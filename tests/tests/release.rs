@@ -805,6 +805,35 @@ fn merges_of_parts_that_are_not_one_whole_build_are_refused() {
         "{d}"
     );
 
+    // A forged part.json: a shard count that would size an allocation, a run id naming a path.
+    let forge = |name: &str, from: &str, to: &str| -> String {
+        let forged = root.join(name);
+        copy_tree(&parts[1], &forged);
+        let record = forged.join("part.json");
+        let text = std::fs::read_to_string(&record).expect("part.json");
+        assert!(text.contains(from), "{from} in part.json");
+        std::fs::write(&record, text.replace(from, to)).expect("write");
+        one(&merge_refused(&[parts[0].clone(), forged], &dist), name)
+    };
+    let huge = forge(
+        "forged-shards",
+        "\"shards\": 2",
+        "\"shards\": 1000000000000000",
+    );
+    assert!(
+        huge.contains("a consistent part.json: shard K of N with 0 <= K < N <= 100000"),
+        "{huge}"
+    );
+    let evil = forge(
+        "forged-id",
+        "\"id\": \"synth-night\"",
+        "\"id\": \"../synth-night\"",
+    );
+    assert!(
+        evil.contains("run ids as run.toml allows them, found `../synth-night`"),
+        "{evil}"
+    );
+
     // After all of these, the right parts still merge.
     merge(&parts, &dist, &Quiet).expect("merge");
     assert_same_tree(&built(1).dist, &dist, "after refused merges");
