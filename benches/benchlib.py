@@ -3,7 +3,10 @@ the child processes), and the bytes under a folder."""
 import pathlib
 import resource
 import subprocess
+import tempfile
 import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
 def run(cmd, **kw):
@@ -27,3 +30,18 @@ def timed(fn, repeat):
 
 def du(path):
     return sum(f.stat().st_size for f in pathlib.Path(path).rglob('*') if f.is_file())
+
+
+def parse_args(ap, prefix, repeat):
+    """Adds the options every release benchmark has (run length, image size, repeats, binary,
+    work folder), parses them and makes the work folder (a temporary one named `prefix` unless
+    --keep names one)."""
+    ap.add_argument('--seconds', type=float, default=4.0)
+    ap.add_argument('--rgb-size', default='1024x768')
+    ap.add_argument('--repeat', type=int, default=repeat)
+    ap.add_argument('--bin', default=str(ROOT / 'target' / 'release' / 'irispath'))
+    ap.add_argument('--keep', help='work folder to keep (default: a temporary one)')
+    a = ap.parse_args()
+    work = pathlib.Path(a.keep) if a.keep else pathlib.Path(tempfile.mkdtemp(prefix=prefix))
+    work.mkdir(parents=True, exist_ok=True)
+    return a, work

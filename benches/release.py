@@ -15,11 +15,9 @@ import argparse
 import os
 import pathlib
 import shutil
-import tempfile
 
-from benchlib import du, run, timed
+from benchlib import du, parse_args, run, timed
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 RELEASE_TOML = '''runs = ["runs/day/run.run.toml", "runs/night/run.run.toml"]
 [release]
@@ -37,14 +35,7 @@ compression = "{compression}"
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument('--seconds', type=float, default=4.0)
-    ap.add_argument('--rgb-size', default='1024x768')
-    ap.add_argument('--repeat', type=int, default=1)
-    ap.add_argument('--bin', default=str(ROOT / 'target' / 'release' / 'irispath'))
-    ap.add_argument('--keep', help='work folder to keep (default: a temporary one)')
-    a = ap.parse_args()
-    work = pathlib.Path(a.keep) if a.keep else pathlib.Path(tempfile.mkdtemp(prefix='irispath-release-bench-'))
-    work.mkdir(parents=True, exist_ok=True)
+    a, work = parse_args(ap, 'irispath-release-bench-', repeat=1)
     b = a.bin
     manifests = []
     for name, night in [('day', False), ('night', True)]:

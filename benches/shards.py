@@ -19,11 +19,9 @@ Inputs: R synthetic runs (`irispath synth`, ROS1 uncompressed, alternately day a
 import argparse
 import pathlib
 import shutil
-import tempfile
 
-from benchlib import du, run, timed
+from benchlib import du, parse_args, run, timed
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 RELEASE_TOML = '''runs = [{runs}]
 [release]
@@ -41,14 +39,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--runs', type=int, default=4)
     ap.add_argument('--shards', type=int, default=4)
-    ap.add_argument('--seconds', type=float, default=4.0)
-    ap.add_argument('--rgb-size', default='1024x768')
-    ap.add_argument('--repeat', type=int, default=2)
-    ap.add_argument('--bin', default=str(ROOT / 'target' / 'release' / 'irispath'))
-    ap.add_argument('--keep', help='work folder to keep (default: a temporary one)')
-    a = ap.parse_args()
-    work = pathlib.Path(a.keep) if a.keep else pathlib.Path(tempfile.mkdtemp(prefix='irispath-shards-bench-'))
-    work.mkdir(parents=True, exist_ok=True)
+    a, work = parse_args(ap, 'irispath-shards-bench-', repeat=2)
     b = a.bin
     tomls = []
     for i in range(a.runs):
