@@ -515,29 +515,13 @@ fn report_tar_error(e: &TarError, entry: &str, p: &mut Problems) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn header(name: &str, size: usize, flag: u8) -> Vec<u8> {
-        let mut b = vec![0u8; 512];
-        b[..name.len()].copy_from_slice(name.as_bytes());
-        b[100..107].copy_from_slice(b"0000644");
-        b[108..115].copy_from_slice(b"0000000");
-        b[116..123].copy_from_slice(b"0000000");
-        b[124..135].copy_from_slice(format!("{size:011o}").as_bytes());
-        b[136..147].copy_from_slice(b"00000000000");
-        b[156] = flag;
-        b[257..263].copy_from_slice(b"ustar\0");
-        b[263..265].copy_from_slice(b"00");
-        b[148..156].copy_from_slice(b"        ");
-        let sum: u64 = b.iter().map(|&x| u64::from(x)).sum();
-        b[148..155].copy_from_slice(format!("{sum:06o}\0").as_bytes());
-        b
-    }
+    use crate::release::tar_stream::tests::header;
 
     fn tar(entries: &[(&str, &[u8])]) -> Vec<u8> {
         let mut out = Vec::new();
         for (name, data) in entries {
             let flag = if name.ends_with('/') { b'5' } else { b'0' };
-            out.extend(header(name, data.len(), flag));
+            out.extend(header(name, data.len() as u64, flag));
             out.extend_from_slice(data);
             out.resize(out.len().div_ceil(512) * 512, 0);
         }

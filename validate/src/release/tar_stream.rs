@@ -577,10 +577,11 @@ fn apply_pax(data: &[u8], offset: u64, pending: &mut Pending) -> Result<(), TarE
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn header(name: &str, size: u64, flag: u8) -> [u8; BLOCK] {
+    /// A ustar header with its checksum (also used by the archive reader's tests).
+    pub(crate) fn header(name: &str, size: u64, flag: u8) -> [u8; BLOCK] {
         let mut b = [0u8; BLOCK];
         b[..name.len()].copy_from_slice(name.as_bytes());
         b[100..107].copy_from_slice(b"0000644");
