@@ -45,3 +45,15 @@ def parse_args(ap, prefix, repeat):
     work = pathlib.Path(a.keep) if a.keep else pathlib.Path(tempfile.mkdtemp(prefix=prefix))
     work.mkdir(parents=True, exist_ok=True)
     return a, work
+
+
+def release_toml(name, runs, archive=''):
+    """A benchmark release.toml over `runs` (run.toml paths relative to it), `archive` the
+    body of its [archive] table."""
+    listed = ', '.join(f'"{r}"' for r in runs)
+    text = (f'runs = [{listed}]\n[release]\nname = "{name}"\nversion = "1.0.0"\n'
+            'description = "benchmark release"\nlicense = "CC-BY-4.0"\n'
+            'url = "https://example.org/bench"\n'
+            'creators = [{ name = "bench", affiliation = "bench" }]\n'
+            'date_published = 2026-12-16\n')
+    return text + (f'[archive]\n{archive}' if archive else '')

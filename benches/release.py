@@ -16,21 +16,9 @@ import os
 import pathlib
 import shutil
 
-from benchlib import du, parse_args, run, timed
+from benchlib import du, parse_args, release_toml, run, timed
 
 
-RELEASE_TOML = '''runs = ["runs/day/run.run.toml", "runs/night/run.run.toml"]
-[release]
-name = "bench"
-version = "1.0.0"
-description = "benchmark release"
-license = "CC-BY-4.0"
-url = "https://example.org/bench"
-creators = [{{ name = "bench", affiliation = "bench" }}]
-date_published = 2026-12-16
-[archive]
-compression = "{compression}"
-'''
 
 
 def main():
@@ -48,7 +36,7 @@ def main():
         manifests.append(d / 'run.run.toml')
     inputs = sum(os.path.getsize(m.parent / 'run.bag') for m in manifests)
     for c in ['none', 'zstd']:
-        (work / f'release-{c}.toml').write_text(RELEASE_TOML.format(compression=c))
+        (work / f'release-{c}.toml').write_text(release_toml('bench', ['runs/day/run.run.toml', 'runs/night/run.run.toml'], f'compression = "{c}"\n'))
 
     def sequential():
         out = work / 'sequential'

@@ -20,19 +20,9 @@ import argparse
 import pathlib
 import shutil
 
-from benchlib import du, parse_args, run, timed
+from benchlib import du, parse_args, release_toml, run, timed
 
 
-RELEASE_TOML = '''runs = [{runs}]
-[release]
-name = "bench-shards"
-version = "1.0.0"
-description = "benchmark release"
-license = "CC-BY-4.0"
-url = "https://example.org/bench"
-creators = [{{ name = "bench", affiliation = "bench" }}]
-date_published = 2026-12-16
-'''
 
 
 def main():
@@ -52,11 +42,11 @@ def main():
             run(cmd + (['--night'] if i % 2 else []))
             text = toml.read_text().replace('id = "synth-', f'id = "r{i}-synth-', 1)
             toml.write_text(text)
-        tomls.append(f'"runs/r{i}/run.run.toml"')
+        tomls.append(f'runs/r{i}/run.run.toml')
 
     def release(n_runs):
         path = work / f'release-{n_runs}.toml'
-        path.write_text(RELEASE_TOML.format(runs=', '.join(tomls[:n_runs])))
+        path.write_text(release_toml('bench-shards', tomls[:n_runs]))
         return path
 
     def fresh(*paths):
