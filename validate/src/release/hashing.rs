@@ -1,8 +1,9 @@
 //! sha256 and sha512 of every payload byte, both from one read of the bytes: across files in
 //! parallel (rayon) for a folder, and for a stream by hashing workers that the reading thread
 //! feeds with shared chunks: a file that fits one worker's queue goes whole to the least loaded
-//! worker (both digests) while the next streams to another; a larger file's sha512 goes to the
-//! least loaded worker and its sha256 to another, so the two run side by side.
+//! worker (both digests in one pass, [`Sha2Pair`]) while the next streams to another; a larger
+//! file's sha512 goes to the least loaded worker and its sha256 to another, so the two run side
+//! by side.
 
 use std::collections::HashMap;
 use std::io::{self, Read};
@@ -10,19 +11,15 @@ use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use super::digest::{Sha256, Sha512};
+use super::digest::{Sha256, Sha2Pair, Sha512};
 
 /// Bytes read and handed to the hashers at a time.
 pub const CHUNK_BYTES: usize = 1 << 20;
 /// Chunks queued per worker before the reader waits.
 const QUEUE_CHUNKS: usize = 64;
-/// Free chunk buffers kept for reuse (the others are freed once hashed).
-const RECYCLED_CHUNKS: usize = 8;
 /// Files up to this size are hashed whole by one worker (both digests), so that the queue holds
 /// all of one while the next streams to another worker; larger ones are split by digest.
 const WHOLE_FILE_BYTES: u64 = (QUEUE_CHUNKS * CHUNK_BYTES) as u64;
-/// Bytes fed to one digest, then the other, when one worker computes both (L1/L2-sized).
-const BOTH_SLICE_BYTES: usize = 32 << 10;
 /// sha512 costs about this many times sha256 per byte where the CPU has SHA-NI.
 const SHA512_WEIGHT: u64 = 2;
 
@@ -38,10 +35,9 @@ pub struct Digests {
 impl Digests {
     /// The digests of `bytes`.
     pub fn of(bytes: &[u8]) -> Self {
-        Digests {
-            sha256: Sha256::digest(bytes),
-            sha512: Sha512::digest(bytes),
-        }
+        let mut both = Sha2Pair::new();
+        both.update(bytes);
+        Digests::from(both)
     }
 
     /// The lowercase hex digest for `algorithm` ("sha256" or "sha512").
@@ -101,8 +97,7 @@ pub fn hex(bytes: &[u8]) -> String {
 
 /// Reads `reader` to its end once, feeding both hashers; returns the byte count and digests.
 pub fn hash_reader(mut reader: impl Read) -> io::Result<(u64, Digests)> {
-    let mut sha256 = Sha256::new();
-    let mut sha512 = Sha512::new();
+    let mut both = Sha2Pair::new();
     let mut buffer = vec![0u8; CHUNK_BYTES];
     let mut total = 0u64;
     loop {
@@ -112,22 +107,24 @@ pub fn hash_reader(mut reader: impl Read) -> io::Result<(u64, Digests)> {
             Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
             Err(e) => return Err(e),
         };
-        sha256.update(&buffer[..n]);
-        sha512.update(&buffer[..n]);
+        both.update(&buffer[..n]);
         total += n as u64;
     }
-    Ok((
-        total,
-        Digests {
-            sha256: sha256.finalize(),
-            sha512: sha512.finalize(),
-        },
-    ))
+    Ok((total, Digests::from(both)))
+}
+
+impl From<Sha2Pair> for Digests {
+    fn from(both: Sha2Pair) -> Self {
+        let (sha256, sha512) = both.finalize();
+        Digests { sha256, sha512 }
+    }
 }
 
 enum Hasher {
     Sha256(Sha256),
     Sha512(Sha512),
+    /// Both digests of an entry on one worker (kept under the entry's sha256 key).
+    Both(Sha2Pair),
 }
 
 /// A chunk buffer (always [`CHUNK_BYTES`] long, so that a recycled one is refilled without
@@ -136,10 +133,13 @@ type Chunk = (Arc<Vec<u8>>, usize);
 
 enum Job {
     Start(usize, Algorithm),
+    /// Both digests of an entry on this worker.
+    StartBoth(usize),
     Data(usize, Algorithm, Chunk),
     /// The next bytes for both digests of a file, on one worker.
     Both(usize, Chunk),
     Done(usize, Algorithm),
+    DoneBoth(usize),
 }
 
 struct Worker {
@@ -160,7 +160,11 @@ pub struct StreamHasher {
 impl StreamHasher {
     /// Starts `threads` workers (at least one).
     pub fn new(threads: usize) -> Self {
-        let (recycle, recycled) = mpsc::sync_channel(RECYCLED_CHUNKS);
+        // Every hashed chunk is kept for reuse, so that the reader never zeroes (and faults in)
+        // a fresh one once the queues have filled: the pool holds only chunks that were queued
+        // before, so memory stays what the queues hold (a new chunk is made only when the pool
+        // is empty).
+        let (recycle, recycled) = mpsc::sync_channel(QUEUE_CHUNKS * threads.max(1));
         let workers = (0..threads.max(1))
             .map(|_| {
                 let (jobs, queue) = mpsc::sync_channel::<Job>(QUEUE_CHUNKS);
@@ -219,8 +223,12 @@ impl StreamHasher {
             (pick(&mut self.workers, cost, Some(b)), b)
         };
         self.assigned.push((a, b));
-        self.send(a, Job::Start(id, Algorithm::Sha256));
-        self.send(b, Job::Start(id, Algorithm::Sha512));
+        if a == b {
+            self.send(a, Job::StartBoth(id));
+        } else {
+            self.send(a, Job::Start(id, Algorithm::Sha256));
+            self.send(b, Job::Start(id, Algorithm::Sha512));
+        }
         id
     }
 
@@ -240,6 +248,9 @@ impl StreamHasher {
     /// Ends entry `id`.
     pub fn finish(&self, id: usize) {
         let (a, b) = self.assigned[id];
+        if a == b {
+            return self.send(a, Job::DoneBoth(id));
+        }
         self.send(a, Job::Done(id, Algorithm::Sha256));
         self.send(b, Job::Done(id, Algorithm::Sha512));
     }
@@ -291,6 +302,7 @@ fn update(
     match open.get_mut(&(id, algorithm)) {
         Some(Hasher::Sha256(h)) => h.update(chunk),
         Some(Hasher::Sha512(h)) => h.update(chunk),
+        Some(Hasher::Both(h)) => h.update(chunk),
         None => {}
     }
 }
@@ -321,20 +333,25 @@ fn work(queue: Receiver<Job>, recycle: SyncSender<Vec<u8>>) -> Vec<(usize, Algor
                 update(&mut open, id, algorithm, &chunk[..len]);
                 recycle_chunk(&recycle, chunk);
             }
+            Job::StartBoth(id) => {
+                open.insert((id, Algorithm::Sha256), Hasher::Both(Sha2Pair::new()));
+            }
             Job::Both(id, (chunk, len)) => {
-                // Both digests over each slice while it is in the core's cache.
-                for slice in chunk[..len].chunks(BOTH_SLICE_BYTES) {
-                    for algorithm in Algorithm::ALL {
-                        update(&mut open, id, algorithm, slice);
-                    }
-                }
+                update(&mut open, id, Algorithm::Sha256, &chunk[..len]);
                 recycle_chunk(&recycle, chunk);
             }
             Job::Done(id, algorithm) => match open.remove(&(id, algorithm)) {
                 Some(Hasher::Sha256(h)) => done.push((id, algorithm, h.finalize().to_vec())),
                 Some(Hasher::Sha512(h)) => done.push((id, algorithm, h.finalize().to_vec())),
-                None => {}
+                _ => {}
             },
+            Job::DoneBoth(id) => {
+                if let Some(Hasher::Both(h)) = open.remove(&(id, Algorithm::Sha256)) {
+                    let (sha256, sha512) = h.finalize();
+                    done.push((id, Algorithm::Sha256, sha256.to_vec()));
+                    done.push((id, Algorithm::Sha512, sha512.to_vec()));
+                }
+            }
         }
     }
     done

@@ -26,6 +26,7 @@ use std::path::{Path, PathBuf};
 
 use crate::tree::Tree;
 
+pub use digest::Sha2Pair;
 pub use hashing::{hash_reader, Digests};
 pub use junit::to_junit;
 pub use report::{check, PartReport, ReleaseProblem, ReleaseReport};

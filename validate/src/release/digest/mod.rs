@@ -1,6 +1,14 @@
-//! SHA-256 and SHA-512 from `ring` (BoringSSL's assembly: SHA-NI for SHA-256, AVX2 for SHA-512),
-//! which hashed 17 % (SHA-256) to 25 % (SHA-512) faster than RustCrypto's `sha2` with its asm
-//! backend on the development machine (BENCHMARKS.md, `validate release`).
+//! SHA-256 and SHA-512. One digest alone comes from `ring` (BoringSSL's assembly: SHA-NI for
+//! SHA-256, AVX for SHA-512), which hashed 17 % (SHA-256) to 25 % (SHA-512) faster than
+//! RustCrypto's `sha2` with its asm backend on the development machine. Both digests of the same
+//! bytes ([`Sha2Pair`]) come from one interleaved pass where the CPU has the SHA extensions and
+//! AVX-512 ([`x86`]), else from `ring` (BENCHMARKS.md, `validate release`).
+
+mod pair;
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
+pub use pair::Sha2Pair;
 
 use ring::digest::{Context, SHA256, SHA512};
 
@@ -35,13 +43,6 @@ macro_rules! hasher {
                 out.copy_from_slice(self.0.finish().as_ref());
                 out
             }
-
-            /// The digest of `bytes`.
-            pub fn digest(bytes: &[u8]) -> [u8; $len] {
-                let mut h = $name::new();
-                h.update(bytes);
-                h.finalize()
-            }
         }
     };
 }
@@ -57,8 +58,10 @@ mod tests {
     fn known_digests() {
         // FIPS 180-2 test vector "abc".
         let hex = |b: &[u8]| b.iter().map(|x| format!("{x:02x}")).collect::<String>();
+        let mut h = Sha256::new();
+        h.update(b"abc");
         assert_eq!(
-            hex(&Sha256::digest(b"abc")),
+            hex(&h.finalize()),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
         );
         let mut h = Sha512::new();
