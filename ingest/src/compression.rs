@@ -34,11 +34,38 @@ const UPFRONT_RATIO: u64 = 32;
 /// ... or at most this many bytes, whatever the ratio.
 const UPFRONT_MIN: u64 = 1 << 20;
 
+/// Data of unknown uncompressed size may expand to this many times its size...
+const UNKNOWN_SIZE_RATIO: u64 = 1000;
+/// ...or to this many bytes, whichever is more (a blank image compresses by far more than the
+/// ratio, and no single message of a recording is near this size).
+const UNKNOWN_SIZE_MIN: u64 = 256 << 20;
+
+/// The most bytes data of `compressed` bytes and unknown uncompressed size may expand to.
+fn unknown_size_limit(compressed: usize) -> u64 {
+    (compressed as u64)
+        .saturating_mul(UNKNOWN_SIZE_RATIO)
+        .clamp(UNKNOWN_SIZE_MIN, MAX_DECOMPRESSED)
+}
+
 /// Decompresses `data`, which must expand to exactly `size` bytes (`None`: unknown size,
-/// capped at [`MAX_DECOMPRESSED`]). The buffer grows with the real output, never to the claim
-/// up front.
+/// capped at 1000 times the compressed size or 256 MiB, whichever is more, and at
+/// [`MAX_DECOMPRESSED`]). The buffer grows with the real output, never to the claim up front.
 pub fn decompress(codec: Codec, data: &[u8], size: Option<u64>) -> Result<Vec<u8>, String> {
-    let limit = size.unwrap_or(MAX_DECOMPRESSED);
+    decompress_within(
+        codec,
+        data,
+        size,
+        size.unwrap_or_else(|| unknown_size_limit(data.len())),
+    )
+}
+
+/// [`decompress`] with the output capped at `limit` bytes.
+fn decompress_within(
+    codec: Codec,
+    data: &[u8],
+    size: Option<u64>,
+    limit: u64,
+) -> Result<Vec<u8>, String> {
     if limit > MAX_DECOMPRESSED {
         return Err(format!(
             "an uncompressed size below {MAX_DECOMPRESSED} bytes, found {limit}"
@@ -226,5 +253,19 @@ mod tests {
             let err = decompress(Codec::Bz2, &packed[..packed.len() - 20], size).expect_err("cut");
             assert!(err.contains("without its end marker"), "{err}");
         }
+    }
+
+    #[test]
+    fn unknown_sizes_are_capped_by_the_ratio_or_the_floor() {
+        assert_eq!(unknown_size_limit(10), UNKNOWN_SIZE_MIN);
+        assert_eq!(unknown_size_limit(1 << 20), 1000 << 20);
+        assert_eq!(unknown_size_limit(usize::MAX), MAX_DECOMPRESSED);
+        // A frame of unknown size that expands past its cap is refused at the cap.
+        let zeros = vec![0u8; 1 << 20];
+        let packed = compress(Codec::Zstd, &zeros).expect("compresses");
+        let err = decompress_within(Codec::Zstd, &packed, None, 4096).expect_err("bomb");
+        assert!(err.contains("at most 4096 bytes"), "{err}");
+        let out = decompress_within(Codec::Zstd, &packed, None, 1 << 20).expect("fits");
+        assert_eq!(out.len(), 1 << 20);
     }
 }

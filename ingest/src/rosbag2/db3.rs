@@ -16,6 +16,11 @@ use std::sync::{Arc, Mutex};
 /// A block of rows is closed at this many payload bytes or rows.
 const BLOCK_BYTES: u64 = 8 << 20;
 const BLOCK_ROWS: usize = 20_000;
+/// A `.db3.zstd` may expand to this many times its size (sqlite pages of sensor data compress
+/// by 2-10x; a zstd bomb by millions)...
+const MAX_FILE_EXPANSION: u64 = 1000;
+/// ...or to this many bytes, whichever is more.
+const MIN_FILE_EXPANSION_BYTES: u64 = 1 << 30;
 
 /// A run of consecutive `messages` rows read as one unit while indexing.
 struct Block {
@@ -367,20 +372,45 @@ impl Db3Reader {
 }
 
 fn decompress_to_temp(path: &Path) -> Result<(PathBuf, tempfile::TempPath)> {
+    let compressed = std::fs::metadata(path)
+        .map_err(|e| IngestError::io(path, e))?
+        .len();
+    let cap = compressed
+        .saturating_mul(MAX_FILE_EXPANSION)
+        .max(MIN_FILE_EXPANSION_BYTES);
+    decompress_to_temp_capped(path, cap)
+}
+
+/// Decompresses `path` into a temporary file, refusing output beyond `cap` bytes (the file is
+/// removed with its handle).
+fn decompress_to_temp_capped(path: &Path, cap: u64) -> Result<(PathBuf, tempfile::TempPath)> {
+    use std::io::Read;
     let src = std::fs::File::open(path).map_err(|e| IngestError::io(path, e))?;
-    let mut dec = zstd::stream::read::Decoder::new(src).map_err(|e| IngestError::io(path, e))?;
+    let dec = zstd::stream::read::Decoder::new(src).map_err(|e| IngestError::io(path, e))?;
     let mut tmp = tempfile::Builder::new()
         .prefix("irispath-db3-")
         .suffix(".db3")
         .tempfile()
         .map_err(|e| IngestError::io(path, e))?;
-    std::io::copy(&mut dec, tmp.as_file_mut()).map_err(|e| {
-        IngestError::corrupt(
+    let written =
+        std::io::copy(&mut dec.take(cap.saturating_add(1)), tmp.as_file_mut()).map_err(|e| {
+            IngestError::corrupt(
+                path,
+                Place::File,
+                format!("a zstd-compressed sqlite3 file ({e})"),
+            )
+        })?;
+    if written > cap {
+        return Err(IngestError::corrupt(
             path,
             Place::File,
-            format!("a zstd-compressed sqlite3 file ({e})"),
-        )
-    })?;
+            format!(
+                "a zstd-compressed sqlite3 file of at most {cap} bytes decompressed \
+                 (1000 times its size, or 1 GiB); it expands further: refused as a \
+                 decompression bomb"
+            ),
+        ));
+    }
     let temp = tmp.into_temp_path();
     Ok((temp.to_path_buf(), temp))
 }
@@ -447,5 +477,25 @@ impl Container for Db3Reader {
             table: "messages",
             id: record_place as i64,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_compression_beyond_the_cap_is_refused_as_a_bomb() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bag_0.db3.zstd");
+        let payload = vec![0u8; 1 << 20];
+        std::fs::write(&path, zstd::bulk::compress(&payload, 19).unwrap()).unwrap();
+        let (db, _temp) = decompress_to_temp_capped(&path, 1 << 20).unwrap();
+        assert_eq!(std::fs::metadata(&db).unwrap().len(), 1 << 20);
+        let e = decompress_to_temp_capped(&path, (1 << 20) - 1).unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("bag_0.db3.zstd"), "{text}");
+        assert!(text.contains("at most 1048575 bytes"), "{text}");
+        assert!(text.contains("decompression bomb"), "{text}");
     }
 }
