@@ -1,0 +1,109 @@
+//! AdamW as PyTorch's (decoupled weight decay, bias-corrected moments), one fused pass per
+//! parameter: candle-nn's builds about a dozen whole-tensor operations per parameter and step,
+//! which cost as much as a forward pass of the two encoders.
+
+use crate::error::Result;
+use candle_core::backprop::GradStore;
+use candle_core::{Tensor, Var};
+use rayon::prelude::*;
+
+/// The optimiser's settings.
+#[derive(Clone, Copy, Debug)]
+pub struct AdamWConfig {
+    pub lr: f64,
+    pub beta1: f64,
+    pub beta2: f64,
+    pub eps: f64,
+    pub weight_decay: f64,
+}
+
+impl Default for AdamWConfig {
+    fn default() -> Self {
+        AdamWConfig {
+            lr: 1e-3,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            weight_decay: 0.01,
+        }
+    }
+}
+
+struct Slot {
+    var: Var,
+    m: Vec<f32>,
+    v: Vec<f32>,
+}
+
+/// The optimiser state of a list of parameters.
+pub struct AdamW {
+    slots: Vec<Slot>,
+    config: AdamWConfig,
+    step: i32,
+}
+
+/// Elements per parallel work item.
+const CHUNK: usize = 1 << 14;
+
+impl AdamW {
+    pub fn new(vars: Vec<Var>, config: AdamWConfig) -> AdamW {
+        let slots = vars
+            .into_iter()
+            .map(|var| {
+                let n = var.elem_count();
+                Slot {
+                    var,
+                    m: vec![0.0; n],
+                    v: vec![0.0; n],
+                }
+            })
+            .collect();
+        AdamW {
+            slots,
+            config,
+            step: 0,
+        }
+    }
+
+    /// One update from `grads` (parameters without a gradient are left alone).
+    pub fn step(&mut self, grads: &GradStore) -> Result<()> {
+        self.step += 1;
+        let c = self.config;
+        let bc1 = 1.0 - c.beta1.powi(self.step);
+        let bc2 = 1.0 - c.beta2.powi(self.step);
+        let decay = (1.0 - c.lr * c.weight_decay) as f32;
+        let (b1, b2) = (c.beta1 as f32, c.beta2 as f32);
+        let (lr, eps) = (c.lr, c.eps);
+        for s in &mut self.slots {
+            let Some(g) = grads.get(s.var.as_tensor()) else {
+                continue;
+            };
+            let g = g.flatten_all()?.to_vec1::<f32>()?;
+            let mut theta = s.var.as_tensor().flatten_all()?.to_vec1::<f32>()?;
+            theta
+                .par_chunks_mut(CHUNK)
+                .zip(s.m.par_chunks_mut(CHUNK))
+                .zip(s.v.par_chunks_mut(CHUNK))
+                .zip(g.par_chunks(CHUNK))
+                .for_each(|(((t, m), v), g)| {
+                    for i in 0..t.len() {
+                        m[i] = b1 * m[i] + (1.0 - b1) * g[i];
+                        v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
+                        let mh = m[i] as f64 / bc1;
+                        let vh = v[i] as f64 / bc2;
+                        t[i] = t[i] * decay - (lr * mh / (vh.sqrt() + eps)) as f32;
+                    }
+                });
+            let shape = s.var.shape().clone();
+            s.var
+                .set(&Tensor::from_vec(theta, shape, s.var.device())?)?;
+        }
+        Ok(())
+    }
+
+    /// Backward from `loss`, then one update.
+    pub fn backward_step(&mut self, loss: &Tensor) -> Result<()> {
+        let grads = loss.backward()?;
+        self.step(&grads)
+    }
+}

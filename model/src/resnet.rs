@@ -1,0 +1,95 @@
+//! ResNet-18 (torchvision layout and key names: conv1, bn1, layer1.0.conv1, ...,
+//! layer2.0.downsample.0/1) up to the global average pool: [B, C, H, W] -> [B, 512].
+
+use crate::batchnorm::BatchNorm2d as BatchNorm;
+use crate::conv::Conv2d;
+use crate::error::Result;
+use crate::maxpool::max_pool_3_2_1;
+use crate::params::Params;
+use candle_core::{Tensor, D};
+
+/// The width of the encoder's output.
+pub const FEATURES: usize = 512;
+
+fn batch_norm(p: &mut Params, name: &str, c: usize) -> Result<BatchNorm> {
+    BatchNorm::new(p, name, c)
+}
+
+struct BasicBlock {
+    conv1: Conv2d,
+    bn1: BatchNorm,
+    conv2: Conv2d,
+    bn2: BatchNorm,
+    downsample: Option<(Conv2d, BatchNorm)>,
+}
+
+impl BasicBlock {
+    fn new(p: &mut Params, name: &str, cin: usize, cout: usize, stride: usize) -> Result<Self> {
+        let conv1 = Conv2d::new(p, &format!("{name}.conv1"), cin, cout, 3, stride, 1)?;
+        let bn1 = batch_norm(p, &format!("{name}.bn1"), cout)?;
+        let conv2 = Conv2d::new(p, &format!("{name}.conv2"), cout, cout, 3, 1, 1)?;
+        let bn2 = batch_norm(p, &format!("{name}.bn2"), cout)?;
+        let downsample = if stride != 1 || cin != cout {
+            Some((
+                Conv2d::new(p, &format!("{name}.downsample.0"), cin, cout, 1, stride, 0)?,
+                batch_norm(p, &format!("{name}.downsample.1"), cout)?,
+            ))
+        } else {
+            None
+        };
+        Ok(BasicBlock {
+            conv1,
+            bn1,
+            conv2,
+            bn2,
+            downsample,
+        })
+    }
+
+    fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
+        let y = self.bn1.forward(&self.conv1.forward(x)?, train)?.relu()?;
+        let y = self.bn2.forward(&self.conv2.forward(&y)?, train)?;
+        let skip = match &self.downsample {
+            Some((c, b)) => b.forward(&c.forward(x)?, train)?,
+            None => x.clone(),
+        };
+        Ok((y + skip)?.relu()?)
+    }
+}
+
+/// One encoder.
+pub struct ResNet18 {
+    conv1: Conv2d,
+    bn1: BatchNorm,
+    blocks: Vec<BasicBlock>,
+}
+
+impl ResNet18 {
+    /// An encoder of `channels` input channels whose keys start with `name.`.
+    pub fn new(p: &mut Params, name: &str, channels: usize) -> Result<ResNet18> {
+        let conv1 = Conv2d::new(p, &format!("{name}.conv1"), channels, 64, 7, 2, 3)?;
+        let bn1 = batch_norm(p, &format!("{name}.bn1"), 64)?;
+        let mut blocks = Vec::new();
+        let mut cin = 64;
+        for (layer, (cout, stride)) in [(64, 1), (128, 2), (256, 2), (512, 2)]
+            .into_iter()
+            .enumerate()
+        {
+            let l = format!("{name}.layer{}", layer + 1);
+            blocks.push(BasicBlock::new(p, &format!("{l}.0"), cin, cout, stride)?);
+            blocks.push(BasicBlock::new(p, &format!("{l}.1"), cout, cout, 1)?);
+            cin = cout;
+        }
+        Ok(ResNet18 { conv1, bn1, blocks })
+    }
+
+    /// [B, C, H, W] -> [B, 512]; `train` selects batch statistics (and updates the running ones).
+    pub fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
+        let mut y = self.bn1.forward(&self.conv1.forward(x)?, train)?.relu()?;
+        y = max_pool_3_2_1(&y)?;
+        for b in &self.blocks {
+            y = b.forward(&y, train)?;
+        }
+        Ok(y.mean(D::Minus1)?.mean(D::Minus1)?)
+    }
+}

@@ -1,0 +1,155 @@
+//! Convolution as unfold (im2col) + matrix multiply: candle's CPU convolution backward goes
+//! through a slow transposed convolution, while its matrix multiply is fast and differentiates.
+//! `Im2Col` turns [B, C, H, W] into the patch matrix [B * Ho * Wo, C * k * k] (column index
+//! c * k * k + ky * k + kx, the layout of a [Cout, C, k, k] weight); its backward is `Col2Im`,
+//! which sums every patch entry back onto the pixel it came from.
+
+use candle_core::{bail, CpuStorage, CustomOp1, Layout, Result, Shape, Tensor};
+use rayon::prelude::*;
+
+/// The sizes of one unfold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Unfold {
+    pub batch: usize,
+    pub channels: usize,
+    pub height: usize,
+    pub width: usize,
+    pub kernel: usize,
+    pub stride: usize,
+    pub padding: usize,
+}
+
+impl Unfold {
+    /// Output rows.
+    pub fn out_height(&self) -> usize {
+        (self.height + 2 * self.padding - self.kernel) / self.stride + 1
+    }
+    /// Output columns.
+    pub fn out_width(&self) -> usize {
+        (self.width + 2 * self.padding - self.kernel) / self.stride + 1
+    }
+    /// Length of one patch (a row of the patch matrix).
+    pub fn patch_len(&self) -> usize {
+        self.channels * self.kernel * self.kernel
+    }
+    fn check(&self) -> Result<()> {
+        if self.kernel == 0
+            || self.stride == 0
+            || self.height + 2 * self.padding < self.kernel
+            || self.width + 2 * self.padding < self.kernel
+        {
+            bail!("unfold: kernel {self:?} does not fit its input")
+        }
+        Ok(())
+    }
+    /// The input pixel (or None in the padding) of output position (oy, ox), offset (ky, kx).
+    #[inline]
+    fn source(&self, o: usize, k: usize, size: usize) -> Option<usize> {
+        let i = (o * self.stride + k) as isize - self.padding as isize;
+        (i >= 0 && (i as usize) < size).then_some(i as usize)
+    }
+}
+
+fn contiguous_f32<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> Result<&'a [f32]> {
+    let CpuStorage::F32(v) = s else {
+        bail!("{what}: float32 input expected")
+    };
+    let Some((start, end)) = l.contiguous_offsets() else {
+        bail!("{what}: contiguous input expected")
+    };
+    Ok(&v[start..end])
+}
+
+/// Image to patch matrix.
+pub struct Im2Col(pub Unfold);
+
+impl CustomOp1 for Im2Col {
+    fn name(&self) -> &'static str {
+        "im2col"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        let g = self.0;
+        g.check()?;
+        if l.dims() != [g.batch, g.channels, g.height, g.width] {
+            bail!("im2col: input {:?}, expected {g:?}", l.dims())
+        }
+        let x = contiguous_f32(s, l, "im2col")?;
+        let (ho, wo, k, pl) = (g.out_height(), g.out_width(), g.kernel, g.patch_len());
+        let mut out = vec![0f32; g.batch * ho * wo * pl];
+        // One chunk per output row of one image: disjoint writes, any thread count.
+        out.par_chunks_mut(wo * pl)
+            .enumerate()
+            .for_each(|(row, chunk)| {
+                let (b, oy) = (row / ho, row % ho);
+                for ox in 0..wo {
+                    let dst = &mut chunk[ox * pl..(ox + 1) * pl];
+                    for c in 0..g.channels {
+                        let plane =
+                            &x[(b * g.channels + c) * g.height * g.width..][..g.height * g.width];
+                        for ky in 0..k {
+                            let Some(iy) = g.source(oy, ky, g.height) else {
+                                continue;
+                            };
+                            let src = &plane[iy * g.width..(iy + 1) * g.width];
+                            let d = &mut dst[(c * k + ky) * k..(c * k + ky + 1) * k];
+                            for (kx, v) in d.iter_mut().enumerate() {
+                                if let Some(ix) = g.source(ox, kx, g.width) {
+                                    *v = src[ix];
+                                }
+                            }
+                        }
+                    }
+                }
+            });
+        Ok((CpuStorage::F32(out), Shape::from((g.batch * ho * wo, pl))))
+    }
+
+    fn bwd(&self, _arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(grad.contiguous()?.apply_op1_no_bwd(&Col2Im(self.0))?))
+    }
+}
+
+/// Patch matrix back to the image, summing overlaps (the adjoint of `Im2Col`).
+pub struct Col2Im(pub Unfold);
+
+impl CustomOp1 for Col2Im {
+    fn name(&self) -> &'static str {
+        "col2im"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        let g = self.0;
+        g.check()?;
+        let (ho, wo, k, pl) = (g.out_height(), g.out_width(), g.kernel, g.patch_len());
+        if l.dims() != [g.batch * ho * wo, pl] {
+            bail!("col2im: input {:?}, expected {g:?}", l.dims())
+        }
+        let cols = contiguous_f32(s, l, "col2im")?;
+        let hw = g.height * g.width;
+        let mut out = vec![0f32; g.batch * g.channels * hw];
+        // One chunk per (image, channel) plane, summed in a fixed order.
+        out.par_chunks_mut(hw).enumerate().for_each(|(p, plane)| {
+            let (b, c) = (p / g.channels, p % g.channels);
+            for oy in 0..ho {
+                for ox in 0..wo {
+                    let src = &cols[((b * ho + oy) * wo + ox) * pl + c * k * k..][..k * k];
+                    for ky in 0..k {
+                        let Some(iy) = g.source(oy, ky, g.height) else {
+                            continue;
+                        };
+                        for kx in 0..k {
+                            if let Some(ix) = g.source(ox, kx, g.width) {
+                                plane[iy * g.width + ix] += src[ky * k + kx];
+                            }
+                        }
+                    }
+                }
+            }
+        });
+        Ok((
+            CpuStorage::F32(out),
+            Shape::from((g.batch, g.channels, g.height, g.width)),
+        ))
+    }
+}
