@@ -45,6 +45,13 @@ enum Command {
     Pairs(commands::pairs::Args),
     /// The IMU-based traversability cost of the terrain under the robot, tied to image patches (Parquet).
     Labels(commands::labels::Args),
+    /// Train the RGB-IR fusion model on pairs and labels.
+    Train(commands::train::Args),
+    /// Baseline costmaps: the trained model's cost on the image grid of every pair, and a bird's-eye grid.
+    Costmap(commands::costmap::Args),
+    /// Trained models: export to ONNX.
+    #[command(subcommand)]
+    Model(commands::model::Action),
     /// Build a dataset release: many runs into one BagIt bag with a Croissant card and archives.
     #[command(subcommand)]
     Release(commands::release::Action),
@@ -67,6 +74,8 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     if let Some(n) = cli.threads {
+        // candle's CPU kernels size their pools from rayon's variable.
+        std::env::set_var("RAYON_NUM_THREADS", n.max(1).to_string());
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build_global()
@@ -87,6 +96,9 @@ fn main() -> ExitCode {
         Command::Validate(a) => commands::validate::run(a),
         Command::Labels(a) => commands::labels::run(a),
         Command::Pairs(a) => commands::pairs::run(a),
+        Command::Train(a) => commands::train::run(a),
+        Command::Costmap(a) => commands::costmap::run(a),
+        Command::Model(a) => commands::model::run(a),
         Command::Sync(a) => commands::sync::run(a),
         Command::Poses(a) => commands::poses::run(a),
     };

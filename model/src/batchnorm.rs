@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 
 /// PyTorch's defaults.
-const EPS: f64 = 1e-5;
+pub const EPS: f64 = 1e-5;
 const MOMENTUM: f64 = 0.1;
 
 /// Per-channel statistics a training forward measured.

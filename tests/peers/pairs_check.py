@@ -45,6 +45,7 @@ def main():
         result['pairs'].append({
             'ir_stamp_ns': r['ir_stamp_ns'], 'rgb_stamp_ns': r['rgb_stamp_ns'], 'dt_ns': r['dt_ns'],
             'warp': r['warp'], 'warp_model': r['warp_model'], 'lighting': r['lighting'],
+            'speed_mps': r.get('speed_mps'),
             'ir_md5': hashlib.md5(ir.tobytes()).hexdigest(), 'ir_shape': list(ir.shape),
             'ir8_equal': bool((expect == ir8).all()), 'rgba_shape': list(rgba.shape),
             'alpha_opaque': int((rgba[..., 3] == 255).sum()), 'alpha_clear': int((rgba[..., 3] == 0).sum()),

@@ -209,3 +209,74 @@ fn labels_are_deterministic() {
         "same bytes"
     );
 }
+
+/// By default the IR rows name only frames with an RGB partner (the frames `pairs` writes,
+/// each a training sample of the fusion model); the metadata says so, and with every IR frame
+/// the latest earlier frame is never older.
+#[test]
+fn ir_rows_name_paired_frames_unless_every_frame_is_asked_for() {
+    let l = labelled();
+    let meta = &check()["metadata"];
+    assert!(
+        meta["ir_frames"]
+            .as_str()
+            .is_some_and(|s| s.starts_with("IR frames with an RGB partner")),
+        "ir_frames metadata: {meta}"
+    );
+    let manifest = irispath_synth::recording::manifest_path(&l.recording);
+    let run = Run::open(&manifest, &OpenOptions::default()).expect("open");
+    let paired = irispath_converters::labels::paired_ir_stamps(&run).expect("pairs");
+    assert!(!paired.is_empty());
+    let ir_rows: Vec<&LabelRow> = l
+        .rows
+        .iter()
+        .filter(|r| r.camera == SensorRole::Ir)
+        .collect();
+    let seen: Vec<i64> = ir_rows
+        .iter()
+        .filter_map(|r| r.sighting.as_ref().map(|s| s.image_stamp_ns))
+        .collect();
+    assert!(seen.len() >= 20, "{} IR sightings", seen.len());
+    assert!(
+        seen.iter().all(|s| paired.contains(s)),
+        "every IR row names a paired frame"
+    );
+    let dir = tempfile::tempdir().expect("tmp");
+    let opts = LabelOptions {
+        ground_z_m: run.manifest.ground_z_m,
+        paired_ir: false,
+        ..LabelOptions::default()
+    };
+    let (all, _) =
+        write_labels(&run, &dir.path().join("labels.parquet"), &opts, &Silent).expect("labels");
+    let all_ir: BTreeMap<i64, Option<i64>> = all
+        .iter()
+        .filter(|r| r.camera == SensorRole::Ir)
+        .map(|r| {
+            (
+                r.window.stamp_ns,
+                r.sighting.as_ref().map(|s| s.image_stamp_ns),
+            )
+        })
+        .collect();
+    let mut newer = 0;
+    for r in &ir_rows {
+        let Some(s) = &r.sighting else { continue };
+        let any = all_ir[&r.window.stamp_ns].expect("a frame among all frames too");
+        assert!(any >= s.image_stamp_ns, "{any} < {}", s.image_stamp_ns);
+        newer += usize::from(any > s.image_stamp_ns);
+    }
+    eprintln!(
+        "{} paired IR frames; {newer} of {} windows see their footprint in a newer unpaired frame",
+        paired.len(),
+        seen.len()
+    );
+    // The RGB rows do not change.
+    let rgb = |rows: &[LabelRow]| -> Vec<LabelRow> {
+        rows.iter()
+            .filter(|r| r.camera == SensorRole::Rgb)
+            .cloned()
+            .collect()
+    };
+    assert_eq!(rgb(&all), rgb(&l.rows));
+}

@@ -145,8 +145,63 @@ fn ground_warp_puts_rgb_on_the_ir_view() {
             "rgb_path",
             "warp",
             "warp_model",
-            "lighting"
+            "lighting",
+            "speed_mps"
         ]
+    );
+    // The speed pyarrow reads is the row's, from the primary odometry (the synthetic route
+    // drives at walking to running pace).
+    // Only pairs within the central difference's half window of the odometry's ends have none.
+    let (first, last) = (rows[0].ir_stamp_ns, rows[rows.len() - 1].ir_stamp_ns);
+    for (p, r) in v["pairs"].as_array().expect("pairs").iter().zip(&rows) {
+        match r.speed_mps {
+            Some(speed) => {
+                assert!((0.1..5.0).contains(&speed), "speed {speed}");
+                assert_eq!(p["speed_mps"].as_f64(), Some(speed));
+            }
+            None => {
+                assert!(
+                    (r.ir_stamp_ns - first).min(last - r.ir_stamp_ns) <= 100_000_000,
+                    "no speed at {} ({first} .. {last})",
+                    r.ir_stamp_ns
+                );
+                assert!(p["speed_mps"].is_null());
+            }
+        }
+    }
+    assert!(rows.iter().filter(|r| r.speed_mps.is_some()).count() * 10 >= rows.len() * 8);
+    // It is the vehicle's speed: the ground truth's central difference agrees.
+    let truth = |t: i64| {
+        let at = |t: i64| f.scenario.trajectory().pose_at(t as u64).translation.vector;
+        let d = at(t + 50_000_000) - at(t - 50_000_000);
+        d.x.hypot(d.y) / 0.1
+    };
+    let mut errors: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r.speed_mps.map(|s| (s - truth(r.ir_stamp_ns)).abs()))
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    let median = errors[errors.len() / 2];
+    eprintln!(
+        "pairs speed vs truth: median error {median} m/s, worst {:?}",
+        errors.last()
+    );
+    assert!(median < 0.1, "median speed error {median} m/s");
+    // The calibration beside the table describes the IR images of the pairs.
+    let cal: Value = serde_json::from_slice(
+        &std::fs::read(out.join(irispath_converters::pairs::CALIBRATION_FILE))
+            .expect("calibration.json"),
+    )
+    .expect("json");
+    let shape = &v["pairs"][0]["ir_shape"];
+    assert_eq!(cal["ir_camera"]["width"], shape[1]);
+    assert_eq!(cal["ir_camera"]["height"], shape[0]);
+    assert_eq!(cal["ground_z_m"].as_f64(), Some(GROUND_Z_M));
+    assert_eq!(
+        cal["ir_in_vehicle"]["rotation_xyzw"]
+            .as_array()
+            .map(Vec::len),
+        Some(4)
     );
     assert_eq!(v["metadata"]["warp_model"], "ground_plane");
     assert_eq!(v["metadata"]["lighting"], "day");

@@ -48,6 +48,10 @@ pub struct Args {
     /// Ground plane height in the vehicle frame, metres (default: the manifest's [ground] z_m, else 0).
     #[arg(long)]
     pub ground_z_m: Option<f64>,
+    /// IR patches from every IR frame (default: only from frames with an RGB partner, the
+    /// frames `pairs` writes and the fusion model trains on).
+    #[arg(long)]
+    pub all_ir_frames: bool,
     /// One JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
@@ -77,6 +81,7 @@ pub fn options(a: &Args, manifest_ground_z: f64) -> anyhow::Result<LabelOptions>
         cost_offset: a.cost_offset,
         footprint_m: a.footprint_m,
         ground_z_m: a.ground_z_m.unwrap_or(manifest_ground_z),
+        paired_ir: !a.all_ir_frames,
         ..LabelOptions::default()
     })
 }

@@ -3,15 +3,18 @@
 pub mod calib;
 pub mod cat;
 pub mod convert;
+pub mod costmap;
 pub mod demo;
 pub mod inspect;
 pub mod labels;
+pub mod model;
 pub mod pairs;
 pub mod poses;
 pub mod release;
 pub mod run;
 pub mod sync;
 pub mod synth;
+pub mod train;
 pub mod validate;
 
 use irispath_ingest::{OpenOptions, Recording};

@@ -89,6 +89,14 @@ impl<'a> Finder<'a> {
         })
     }
 
+    /// Keeps only the frames whose stamps are in `stamps` (all when None).
+    pub(crate) fn only_stamps(mut self, stamps: Option<&std::collections::BTreeSet<i64>>) -> Self {
+        if let Some(keep) = stamps {
+            self.images.retain(|s| keep.contains(&s.stamp_ns));
+        }
+        self
+    }
+
     /// The footprint at `t` and the latest earlier frame that saw it whole.
     pub(crate) fn find(&self, t: i64) -> (Footprint, Option<PatchSighting>) {
         let (ext, gap) = self.bounds;

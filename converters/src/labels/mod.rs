@@ -11,7 +11,7 @@ mod windows;
 pub use footprint::{Footprint, PatchSighting};
 pub use imu::{vertical_acceleration, VerticalSample};
 pub use table::LABEL_COLUMNS;
-pub use windows::{label_windows, CostWindow};
+pub use windows::{label_windows, vehicle_velocity, CostWindow};
 
 use crate::convert::pass;
 use crate::convert::plan::{FileKind, Output, Plan};
@@ -44,6 +44,10 @@ pub struct LabelOptions {
     /// How far back a camera frame may be to see the footprint, seconds.
     pub max_lookback_s: f64,
     pub cameras: Vec<SensorRole>,
+    /// The IR camera's patches only from IR frames with an RGB partner within the sync
+    /// tolerance (the frames `pairs` writes), so every IR row is a training sample of the
+    /// fusion model.
+    pub paired_ir: bool,
 }
 
 impl Default for LabelOptions {
@@ -63,6 +67,7 @@ impl Default for LabelOptions {
             ground_z_m: 0.0,
             max_lookback_s: 10.0,
             cameras: vec![SensorRole::Rgb, SensorRole::Ir],
+            paired_ir: true,
         }
     }
 }
@@ -88,6 +93,31 @@ pub struct LabelSummary {
     /// Windows left out and why (no pose, too few IMU samples).
     pub left_out: Vec<(String, usize)>,
     pub images: u64,
+}
+
+/// The IR frames `pairs` pairs with an RGB frame: IR as reference, RGB its partner within the
+/// run's sync tolerance.
+pub fn paired_ir_stamps(run: &Run) -> Result<std::collections::BTreeSet<i64>, ConvertError> {
+    if !run.roles.contains_key(&SensorRole::Rgb) {
+        return Ok(Default::default());
+    }
+    let roles = [SensorRole::Ir, SensorRole::Rgb];
+    let streams = crate::sync::collect_streams(run, &roles, run.manifest.sync.stamp)?;
+    let tolerance = crate::assemble::sync_options(run)?.tolerance_ns;
+    let synced = crate::sync::synchronise(
+        &streams,
+        &crate::sync::SyncOptions {
+            reference: SensorRole::Ir,
+            partners: vec![SensorRole::Rgb],
+            tolerance_ns: tolerance,
+        },
+    );
+    Ok(synced
+        .frames
+        .iter()
+        .filter(|f| f.complete())
+        .map(|f| f.reference.stamp_ns)
+        .collect())
 }
 
 /// Computes the labels of `run` and writes `table` (Parquet) and the images its rows name
@@ -116,7 +146,13 @@ pub fn write_labels(
         if !run.roles.contains_key(&camera) {
             continue;
         }
-        let fp = footprint::Finder::new(run, &cal, &frames, camera, primary, bounds, opts)?;
+        let only = if camera == SensorRole::Ir && opts.paired_ir {
+            Some(paired_ir_stamps(run)?)
+        } else {
+            None
+        };
+        let fp = footprint::Finder::new(run, &cal, &frames, camera, primary, bounds, opts)?
+            .only_stamps(only.as_ref());
         for w in &windows {
             let (f, sighting) = fp.find(w.stamp_ns);
             if let Some(s) = &sighting {

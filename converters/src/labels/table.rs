@@ -164,6 +164,15 @@ pub(crate) fn write(
                 .into(),
         ),
         ("footprint_m".into(), o.footprint_m.to_string()),
+        (
+            "ir_frames".into(),
+            if o.paired_ir {
+                "IR frames with an RGB partner within the sync tolerance (those irispath pairs writes)"
+            } else {
+                "every IR frame"
+            }
+            .into(),
+        ),
         ("ground_z_m".into(), o.ground_z_m.to_string()),
         (
             "primary_odometry".into(),

@@ -79,18 +79,10 @@ pub fn label_windows(
             band_area(&psd, opts.band_lo_hz, opts.band_hi_hz, opts.integration).map_err(|e| {
                 ConvertError::Data(format!("PSD band of the window at {centre} ns: {e}"))
             })?;
-        let poses = (
-            primary.at(centre - SPEED_HALF_WINDOW_NS, ext, gap),
-            primary.at(centre, ext, gap),
-            primary.at(centre + SPEED_HALF_WINDOW_NS, ext, gap),
-        );
-        let (Ok(before), Ok(here), Ok(after)) = poses else {
+        let Some(v) = vehicle_velocity(primary, centre, (ext, gap)) else {
             no_pose += 1;
             continue;
         };
-        let v_world = (after.translation.vector - before.translation.vector)
-            / (2.0 * SPEED_HALF_WINDOW_NS as f64 * 1e-9);
-        let v = here.rotation.inverse() * v_world;
         let speed = v.x.hypot(v.y);
         out.push(CostWindow {
             stamp_ns: centre,
@@ -116,4 +108,20 @@ pub fn label_windows(
         left.push((format!("fewer than {MIN_SAMPLES} IMU samples"), sparse));
     }
     Ok((out, left))
+}
+
+/// The vehicle-frame velocity at `t` (x forward, y left): the central difference of the
+/// positions SPEED_HALF_WINDOW_NS either side, rotated into the vehicle frame at `t`; None
+/// where the trajectory has no pose.
+pub fn vehicle_velocity(
+    primary: &Trajectory,
+    t: i64,
+    (ext, gap): (i64, i64),
+) -> Option<nalgebra::Vector3<f64>> {
+    let before = primary.at(t - SPEED_HALF_WINDOW_NS, ext, gap).ok()?;
+    let here = primary.at(t, ext, gap).ok()?;
+    let after = primary.at(t + SPEED_HALF_WINDOW_NS, ext, gap).ok()?;
+    let v_world = (after.translation.vector - before.translation.vector)
+        / (2.0 * SPEED_HALF_WINDOW_NS as f64 * 1e-9);
+    Some(here.rotation.inverse() * v_world)
 }

@@ -82,6 +82,8 @@ pub struct PairRow {
     pub ir8_high: u16,
     /// Fraction of IR pixels with an RGB source.
     pub coverage: f64,
+    /// Vehicle speed at the IR stamp from the primary odometry (None where it has no pose).
+    pub speed_mps: Option<f64>,
 }
 
 /// What `pairs` wrote.
@@ -96,6 +98,9 @@ pub struct PairsSummary {
 
 struct Geometry {
     ir: CameraModel,
+    ir_frame: String,
+    vehicle_frame: String,
+    ir_in_vehicle: Isometry3<f64>,
     rgb: CameraModel,
     ir_in_rgb: Isometry3<f64>,
     lidar_in_ir: Option<Isometry3<f64>>,
@@ -200,6 +205,7 @@ fn make_pair(
         ir8_low: lo,
         ir8_high: hi,
         coverage: map.coverage(),
+        speed_mps: None,
     };
     let write = |rel: &str, img: &DecodedImage| -> Result<(), String> {
         let bytes = png(img).map_err(|e| e.to_string())?;
@@ -231,6 +237,7 @@ fn geometry(run: &Run, opts: &PairsOptions) -> Result<Geometry, ConvertError> {
     let calib = |e: irispath_calib::CalibError| ConvertError::Data(format!("pairs: {e}"));
     let ir_in_rgb = cal.graph.pose(&ir_f, &rgb_f).map_err(calib)?;
     let vehicle = &run.manifest.odometry.frames.vehicle;
+    let ir_in_vehicle = cal.graph.pose(&ir_f, vehicle).map_err(calib)?;
     let (plane, lidar_in_ir) = match opts.warp {
         WarpModel::Ground { z_m } => (
             Some(Plane::ground(
@@ -260,11 +267,56 @@ fn geometry(run: &Run, opts: &PairsOptions) -> Result<Geometry, ConvertError> {
     };
     Ok(Geometry {
         ir,
+        ir_frame: ir_f.clone(),
+        vehicle_frame: vehicle.clone(),
+        ir_in_vehicle,
         rgb,
         ir_in_rgb,
         lidar_in_ir,
         fixed,
     })
+}
+
+/// The calibration written beside pairs.parquet: enough, with the table, to map IR pixels to
+/// the ground (the bird's-eye costmaps).
+pub const CALIBRATION_FILE: &str = "calibration.json";
+
+fn calibration_json(g: &Geometry, run: &Run, opts: &PairsOptions) -> Vec<u8> {
+    let t = g.ir_in_vehicle.translation.vector;
+    let q = g.ir_in_vehicle.rotation.coords; // x, y, z, w
+    let ground_z_m = match opts.warp {
+        WarpModel::Ground { z_m } => z_m,
+        _ => run.manifest.ground_z_m,
+    };
+    let v = serde_json::json!({
+        "format": "irispath-pairs-calibration/1",
+        "ir_frame": g.ir_frame,
+        "vehicle_frame": g.vehicle_frame,
+        "ir_camera": g.ir,
+        "ir_in_vehicle": {
+            "definition": "p_vehicle = R p_ir + t (the IR optical frame: z forward, x right, y down)",
+            "translation_m": [t.x, t.y, t.z],
+            "rotation_xyzw": [q.x, q.y, q.z, q.w],
+        },
+        "ground_z_m": ground_z_m,
+    });
+    let mut bytes = serde_json::to_vec_pretty(&v).unwrap_or_default();
+    bytes.push(b'\n');
+    bytes
+}
+
+/// The speed of the primary odometry at every pair's IR stamp.
+fn attach_speeds(run: &Run, rows: &mut [PairRow]) -> Result<(), ConvertError> {
+    let cal = load_calibration(run).map_err(RunError::from)?;
+    let synced = crate::assemble::synchronise_run(run)?;
+    let anchored = crate::assemble::anchored_sources(run, &cal, &synced)?;
+    let primary = anchored.primary(run)?;
+    let bounds = run.manifest.odometry.bounds_ns();
+    for r in rows {
+        r.speed_mps =
+            crate::labels::vehicle_velocity(primary, r.ir_stamp_ns, bounds).map(|v| v.x.hypot(v.y));
+    }
+    Ok(())
 }
 
 /// Writes every pair of `run` and `pairs.parquet` under `opts.out`.
@@ -377,6 +429,11 @@ pub fn write_pairs(
         }
     }
     flush(&mut ready, &mut rows)?;
+    attach_speeds(run, &mut rows)?;
+    write_atomic(
+        &opts.out.join(CALIBRATION_FILE),
+        &calibration_json(&g, run, opts),
+    )?;
     let table = opts.out.join("pairs.parquet");
     table::write(&table, run, &rows, opts).map_err(|e| ConvertError::Data(e.to_string()))?;
     progress.finished(Target::Pairs);

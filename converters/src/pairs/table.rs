@@ -5,13 +5,13 @@ use super::{PairRow, PairsOptions, WarpModel};
 use crate::run::Run;
 use crate::table::{run_metadata_pairs, write_parquet, TableError};
 use arrow_array::builder::{Float64Builder, ListBuilder};
-use arrow_array::{ArrayRef, Int64Array, StringArray};
+use arrow_array::{ArrayRef, Float64Array, Int64Array, StringArray};
 use arrow_schema::{DataType, Field};
 use std::path::Path;
 use std::sync::Arc;
 
 /// Column names, in order.
-pub const PAIR_COLUMNS: [&str; 10] = [
+pub const PAIR_COLUMNS: [&str; 11] = [
     "run_id",
     "ir_stamp_ns",
     "rgb_stamp_ns",
@@ -22,6 +22,7 @@ pub const PAIR_COLUMNS: [&str; 10] = [
     "warp",
     "warp_model",
     "lighting",
+    "speed_mps",
 ];
 
 pub(crate) fn write(
@@ -63,6 +64,9 @@ pub(crate) fn write(
         Arc::new(warp.finish()),
         strings(&|_| o.warp.name().to_string()),
         strings(&|_| run.manifest.metadata.lighting.name().to_string()),
+        Arc::new(Float64Array::from(
+            rows.iter().map(|r| r.speed_mps).collect::<Vec<_>>(),
+        )),
     ];
     let mut fields: Vec<Field> = PAIR_COLUMNS
         .iter()
@@ -79,6 +83,7 @@ pub(crate) fn write(
         })
         .collect();
     fields[7] = warp_field;
+    fields[10] = Field::new("speed_mps", DataType::Float64, true);
     let mut meta = vec![
         ("warp_model".to_string(), o.warp.name().to_string()),
         ("warp_definition".into(), "x_rgb ~ H x_ir between undistorted pixel coordinates (pixel centres at integers), H row-major, H[2][2] = 1".into()),
@@ -86,6 +91,8 @@ pub(crate) fn write(
         ("ir8_normalisation".into(), format!("counts clipped to the image's p{} and p{} (nearest rank), mapped linearly to 0..255", o.ir8_low_percentile, o.ir8_high_percentile)),
         ("ir8_low_percentile".into(), o.ir8_low_percentile.to_string()),
         ("ir8_high_percentile".into(), o.ir8_high_percentile.to_string()),
+        ("speed_definition".into(), "hypot(vx, vy) of the primary odometry's vehicle-frame velocity at ir_stamp_ns (central difference over +-50 ms), as labels.parquet's speed_mps; null where the odometry has no pose".into()),
+        ("primary_odometry".into(), run.manifest.odometry.primary.clone()),
     ];
     match o.warp {
         WarpModel::Ground { z_m } => meta.push(("ground_z_m".into(), z_m.to_string())),

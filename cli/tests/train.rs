@@ -1,0 +1,185 @@
+//! `irispath train` on a tiny synthetic run: the model folder holds the weights (sorted
+//! torchvision keys), the configuration, the training report and the loss plot, with contents
+//! that follow from the data; the same seed gives the same bytes.
+
+mod common;
+
+use common::{data_folder, irispath, ok};
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+use std::path::Path;
+use std::sync::OnceLock;
+
+struct Data {
+    dir: tempfile::TempDir,
+}
+
+fn data() -> &'static Data {
+    static D: OnceLock<Data> = OnceLock::new();
+    D.get_or_init(|| {
+        let dir = tempfile::tempdir().expect("tmp");
+        data_folder(&dir.path().join("data"), 8.0, false);
+        Data { dir }
+    })
+}
+
+/// Trains a tiny fusion model (32 px patches, 2 epochs) into `name`.
+fn train(name: &str, seed: u64) -> std::path::PathBuf {
+    let d = data();
+    let out = d.dir.path().join(name);
+    let seed = seed.to_string();
+    ok(&[
+        "train".as_ref(),
+        d.dir.path().join("data").as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--patch-px".as_ref(),
+        "32".as_ref(),
+        "--fourier-m".as_ref(),
+        "4".as_ref(),
+        "--epochs".as_ref(),
+        "2".as_ref(),
+        "--batch".as_ref(),
+        "4".as_ref(),
+        "--val-block-s".as_ref(),
+        "2.5".as_ref(),
+        "--val-fraction".as_ref(),
+        "0.4".as_ref(),
+        "--seed".as_ref(),
+        seed.as_ref(),
+    ]);
+    out
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).expect("read")).expect("json")
+}
+
+/// training.json without what depends on the clock.
+fn timeless(mut v: Value) -> Value {
+    if let Some(o) = v.as_object_mut() {
+        o.remove("seconds");
+        o.remove("samples_per_second");
+    }
+    if let Some(epochs) = v["epochs"].as_array_mut() {
+        for e in epochs {
+            if let Some(o) = e.as_object_mut() {
+                o.remove("seconds");
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn train_writes_a_complete_model_folder_and_the_same_seed_gives_the_same_bytes() {
+    let a = train("model-a", 1);
+    let weights = std::fs::read(a.join("model.safetensors")).expect("weights");
+    // The safetensors header: torchvision names under rgb. and ir., sorted, float32.
+    let n = u64::from_le_bytes(weights[..8].try_into().expect("8 bytes")) as usize;
+    let header: Value = serde_json::from_slice(&weights[8..8 + n]).expect("header");
+    let text = std::str::from_utf8(&weights[8..8 + n]).expect("utf8");
+    let keys: Vec<&String> = header.as_object().expect("object").keys().collect();
+    for k in [
+        "rgb.conv1.weight",
+        "ir.conv1.weight",
+        "ir.bn1.running_mean",
+        "rgb.layer4.1.bn2.weight",
+    ] {
+        assert!(header.get(k).is_some(), "{k} in the weights");
+    }
+    assert_eq!(
+        header["ir.conv1.weight"]["shape"],
+        serde_json::json!([64, 1, 7, 7])
+    );
+    assert_eq!(
+        header["rgb.conv1.weight"]["shape"],
+        serde_json::json!([64, 3, 7, 7])
+    );
+    let positions: Vec<usize> = keys
+        .iter()
+        .map(|k| text.find(&format!("\"{k}\"")).expect("key"))
+        .collect();
+    assert!(positions.windows(2).all(|w| w[0] < w[1]), "keys in order");
+
+    let config = json(&a.join("config.json"));
+    assert_eq!(config["variant"], "fusion");
+    assert_eq!(config["patch_px"], 32);
+    assert_eq!(config["rgb_channels"], 3);
+    assert_eq!(config["ir_channels"], 1);
+    assert_eq!(config["fourier_b"].as_array().map(Vec::len), Some(4));
+    let norm = &config["normalisation"];
+    // Synthetic raw IR counts sit around 24000 (25 C); RGB in 0..255; costs are positive.
+    let ir_mean = norm["ir_mean"].as_f64().expect("ir_mean");
+    assert!((15_000.0..35_000.0).contains(&ir_mean), "ir_mean {ir_mean}");
+    for c in 0..3 {
+        let m = norm["rgb_mean"][c].as_f64().expect("rgb_mean");
+        assert!((1.0..254.0).contains(&m), "rgb_mean {m}");
+    }
+    assert!(norm["cost_mean"].as_f64().expect("cost_mean") > 0.0);
+    assert!(norm["cost_std"].as_f64().expect("cost_std") > 0.0);
+
+    let report = json(&a.join("training.json"));
+    assert_eq!(report["seed"], 1);
+    assert_eq!(report["variant"], "fusion");
+    let epochs = report["epochs"].as_array().expect("epochs");
+    assert!(!epochs.is_empty() && epochs.len() <= 2, "{epochs:?}");
+    for e in epochs {
+        assert!(e["train_loss"].as_f64().expect("loss").is_finite());
+    }
+    let (tr, va) = (
+        report["train_samples"].as_u64().expect("train"),
+        report["val_samples"].as_u64().expect("val"),
+    );
+    assert!(tr >= 4, "{tr} training samples");
+    assert!(va >= 1, "{va} validation samples");
+    assert_eq!(
+        report["load"]["samples"].as_u64(),
+        Some(tr + va + report["left_out_by_split"].as_u64().expect("left"))
+    );
+    let sha: String = Sha256::digest(&weights)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(report["model_sha256"].as_str(), Some(sha.as_str()));
+    let inputs = report["load"]["inputs"].as_object().expect("inputs");
+    assert_eq!(inputs.len(), 2, "pairs.parquet and labels.parquet");
+    assert!(inputs
+        .values()
+        .all(|h| h.as_str().map(str::len) == Some(64)));
+
+    let plot = image::open(a.join("loss.png")).expect("loss.png").to_rgb8();
+    assert_eq!(plot.dimensions(), (480, 320));
+    // The training loss is drawn (its blue).
+    assert!(
+        plot.pixels().any(|p| p.0 == [31, 119, 180]),
+        "a training line"
+    );
+
+    let b = train("model-b", 1);
+    for f in ["model.safetensors", "config.json", "loss.png"] {
+        assert!(
+            std::fs::read(a.join(f)).expect("a") == std::fs::read(b.join(f)).expect("b"),
+            "{f} differs between two trainings with one seed"
+        );
+    }
+    assert_eq!(
+        timeless(report),
+        timeless(json(&b.join("training.json"))),
+        "training.json apart from the times"
+    );
+}
+
+#[test]
+fn train_names_the_missing_table() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let o = irispath(&[
+        "train".as_ref(),
+        dir.path().as_os_str(),
+        "-o".as_ref(),
+        dir.path().join("m").as_os_str(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("pairs.parquet"), "{err}");
+}

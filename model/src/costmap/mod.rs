@@ -1,0 +1,335 @@
+//! `costmap`: the model's cost on the image-space grid of every pair of a pairs folder, with
+//! its 16-bit PNG, its viridis overlay on the 8-bit IR, the bird's-eye grid and an index
+//! table (`costmaps.parquet`).
+
+pub mod grid;
+pub mod ground;
+pub mod npy;
+pub mod render;
+pub mod table;
+pub mod viridis;
+
+use crate::checkpoint::{write_atomic, Loaded};
+use crate::dataset::images::{read_ir, read_rgba};
+use crate::dataset::patch::{ir_patch, rgb_patch};
+use crate::dataset::tables::{read_pairs, PairEntry};
+use crate::error::{ModelError, Result};
+use crate::network::FusionNet;
+use crate::sample::{batch, Sample};
+use ground::{GroundView, BEV_CELLS, BEV_CELL_M, BEV_X_MIN_M, BEV_Y_MIN_M};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use table::{CostmapRow, TABLE_FILE};
+
+/// A patch whose warped RGB has no source for more than this share of its pixels has no cost
+/// in the variants that read the RGB.
+pub const MAX_MISSING_RGB: f64 = 0.5;
+/// Patches per forward pass.
+pub const INFERENCE_BATCH: usize = 16;
+
+/// Options of `costmap`.
+#[derive(Clone, Debug)]
+pub struct CostmapOptions {
+    /// Side of the patches (default: the model's).
+    pub patch_px: Option<usize>,
+    pub stride: usize,
+    /// One speed for every pair instead of each pair's.
+    pub speed_mps: Option<f64>,
+}
+
+impl Default for CostmapOptions {
+    fn default() -> Self {
+        CostmapOptions {
+            patch_px: None,
+            stride: 32,
+            speed_mps: None,
+        }
+    }
+}
+
+/// What `costmap` did.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct CostmapSummary {
+    pub pairs: usize,
+    pub costmaps: usize,
+    /// Pairs left out: no speed in the table and no --speed.
+    pub without_speed: usize,
+    pub patches: usize,
+    /// Patches without a cost (too little warped RGB).
+    pub nan_patches: usize,
+    pub table: PathBuf,
+}
+
+/// Reports as pairs are done.
+pub trait CostmapProgress: Sync {
+    fn start(&self, _pairs: usize) {}
+    fn pair_done(&self) {}
+}
+
+/// No reports.
+pub struct Quiet;
+impl CostmapProgress for Quiet {}
+
+/// The pairs folder of a data folder (`DATA/pairs/`), or DATA itself when it is one.
+pub fn pairs_dir(data: &Path) -> PathBuf {
+    let inner = data.join("pairs");
+    if inner.join("pairs.parquet").is_file() {
+        inner
+    } else {
+        data.to_path_buf()
+    }
+}
+
+/// The cost of every sample, in order: batches of INFERENCE_BATCH over all cores.
+pub fn infer(net: &FusionNet, samples: &[Sample]) -> Result<Vec<f32>> {
+    let parts = samples
+        .par_chunks(INFERENCE_BATCH)
+        .map(|chunk| -> Result<Vec<f32>> {
+            let refs: Vec<&Sample> = chunk.iter().collect();
+            let b = batch(&refs, &net.config.normalisation, patch_side(chunk))?;
+            let y = net.forward(&b.rgb, &b.ir, &b.speed)?;
+            Ok(y.flatten_all()?.to_vec1::<f32>()?)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(parts.concat())
+}
+
+fn patch_side(chunk: &[Sample]) -> usize {
+    chunk
+        .first()
+        .map(|s| (s.ir.len() as f64).sqrt().round() as usize)
+        .unwrap_or(0)
+}
+
+/// The grid's patches of one pair and whether each has enough warped RGB.
+pub fn grid_patches(
+    pairs_dir: &Path,
+    pair: &PairEntry,
+    patch_px: usize,
+    stride: usize,
+    speed_mps: f32,
+) -> Result<(usize, usize, Vec<Sample>, Vec<bool>)> {
+    let ir_path = pairs_dir.join(&pair.ir_path);
+    let ir = read_ir(&ir_path)?;
+    let rgb = read_rgba(&pairs_dir.join(&pair.rgb_path))?;
+    if (rgb.width, rgb.height) != (ir.width, ir.height) {
+        return Err(ModelError::Format {
+            path: pairs_dir.join(&pair.rgb_path),
+            what: format!(
+                "a warped RGB of the IR's {}x{}, found {}x{}",
+                ir.width, ir.height, rgb.width, rgb.height
+            ),
+        });
+    }
+    let (rows, cols) = grid::grid_shape(ir.width, ir.height, patch_px, stride);
+    if rows == 0 {
+        return Err(ModelError::Format {
+            path: ir_path,
+            what: format!(
+                "an image of at least {patch_px}x{patch_px} pixels (the patch), found {}x{}",
+                ir.width, ir.height
+            ),
+        });
+    }
+    let mut samples = Vec::with_capacity(rows * cols);
+    let mut enough = Vec::with_capacity(rows * cols);
+    for r in 0..rows {
+        for c in 0..cols {
+            let s = Sample {
+                rgb: rgb_patch(&rgb, c * stride, r * stride, patch_px),
+                ir: ir_patch(&ir, c * stride, r * stride, patch_px),
+                speed_mps,
+                cost: 0.0,
+                stamp_ns: pair.ir_stamp_ns,
+            };
+            enough.push(s.rgb_missing() <= MAX_MISSING_RGB);
+            samples.push(s);
+        }
+    }
+    Ok((rows, cols, samples, enough))
+}
+
+/// The costmap of one pair: rows x cols, NaN where the variant reads the RGB and the patch
+/// has too little of it.
+pub fn pair_costmap(
+    net: &FusionNet,
+    pairs_dir: &Path,
+    pair: &PairEntry,
+    patch_px: usize,
+    stride: usize,
+    speed_mps: f32,
+) -> Result<(usize, usize, Vec<f32>)> {
+    let (rows, cols, samples, enough) = grid_patches(pairs_dir, pair, patch_px, stride, speed_mps)?;
+    let needs_rgb = net.config.variant.uses_rgb();
+    let keep: Vec<Sample> = samples
+        .into_iter()
+        .zip(&enough)
+        .filter(|(_, ok)| **ok || !needs_rgb)
+        .map(|(s, _)| s)
+        .collect();
+    let mut costs = infer(net, &keep)?.into_iter();
+    let out = enough
+        .iter()
+        .map(|ok| {
+            if *ok || !needs_rgb {
+                costs.next().unwrap_or(f32::NAN)
+            } else {
+                f32::NAN
+            }
+        })
+        .collect();
+    Ok((rows, cols, out))
+}
+
+fn stats(costs: &[f32]) -> (f64, f64, f64) {
+    let finite: Vec<f64> = costs
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|v| *v as f64)
+        .collect();
+    if finite.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let min = finite.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (min, max, finite.iter().sum::<f64>() / finite.len() as f64)
+}
+
+/// Writes the costmaps of every pair of `data` (a data folder or a pairs folder) into `out`.
+pub fn write_costmaps(
+    data: &Path,
+    out: &Path,
+    model: &Loaded,
+    o: &CostmapOptions,
+    progress: &dyn CostmapProgress,
+) -> Result<CostmapSummary> {
+    let dir = pairs_dir(data);
+    let pairs = read_pairs(&dir.join("pairs.parquet"))?;
+    let view = GroundView::read(&dir.join(crate::dataset::CALIBRATION_FILE))?;
+    let cells = view.cell_pixels();
+    let net = &model.net;
+    let patch_px = o.patch_px.unwrap_or(net.config.patch_px);
+    if patch_px < crate::config::MIN_PATCH_PX || o.stride == 0 {
+        return Err(ModelError::Options(format!(
+            "patches of {patch_px} px every {} px: at least {} px and a stride of 1 expected",
+            o.stride,
+            crate::config::MIN_PATCH_PX
+        )));
+    }
+    let scale = render::png_scale(&net.config.normalisation);
+    let range = render::overlay_range(&net.config.normalisation);
+    std::fs::create_dir_all(out.join("bev")).map_err(|e| ModelError::io(out, e))?;
+    progress.start(pairs.len());
+    let done = pairs
+        .par_iter()
+        .map(|p| -> Result<Option<(CostmapRow, usize, usize)>> {
+            let Some(speed) = o.speed_mps.or(p.speed_mps) else {
+                progress.pair_done();
+                return Ok(None);
+            };
+            let (rows, cols, costs) = pair_costmap(net, &dir, p, patch_px, o.stride, speed as f32)?;
+            let ir8 = read_ir(&dir.join(&p.ir8_path))?;
+            let (w, h) = (ir8.width, ir8.height);
+            let grey: Vec<u8> = ir8.counts.iter().map(|c| (*c).min(255) as u8).collect();
+            let px = grid::pixel_costs(&costs, (rows, cols), (w, h), patch_px, o.stride);
+            let bev = ground::bev(&cells, &px, w);
+            let stamp = p.ir_stamp_ns;
+            let row = CostmapRow {
+                run_id: p.run_id.clone(),
+                ir_stamp_ns: stamp,
+                npy_path: format!("{stamp}.npy"),
+                png_path: format!("{stamp}.png"),
+                overlay_path: format!("{stamp}_overlay.png"),
+                bev_path: format!("bev/{stamp}.npy"),
+                rows,
+                cols,
+                patch_px,
+                stride: o.stride,
+                speed_mps: speed,
+                png_scale: scale,
+                bev_cell_m: BEV_CELL_M,
+                bev_x_min_m: BEV_X_MIN_M,
+                bev_y_min_m: BEV_Y_MIN_M,
+                model_sha256: model.weights_sha256.clone(),
+                variant: net.config.variant.name().into(),
+                min: 0.0,
+                max: 0.0,
+                mean: 0.0,
+            };
+            let (min, max, mean) = stats(&costs);
+            write_atomic(
+                &out.join(&row.npy_path),
+                &npy::npy_f32(&[rows, cols], &costs),
+            )?;
+            write_atomic(
+                &out.join(&row.png_path),
+                &render::costmap_png(&costs, rows, cols, scale)?,
+            )?;
+            write_atomic(
+                &out.join(&row.overlay_path),
+                &render::overlay_png(&grey, &px, w, h, range)?,
+            )?;
+            write_atomic(
+                &out.join(&row.bev_path),
+                &npy::npy_f32(&[BEV_CELLS, BEV_CELLS], &bev),
+            )?;
+            let nan = costs.iter().filter(|c| c.is_nan()).count();
+            progress.pair_done();
+            Ok(Some((
+                CostmapRow {
+                    min,
+                    max,
+                    mean,
+                    ..row
+                },
+                costs.len(),
+                nan,
+            )))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut summary = CostmapSummary {
+        pairs: pairs.len(),
+        table: out.join(TABLE_FILE),
+        ..CostmapSummary::default()
+    };
+    let mut rows = Vec::new();
+    for d in done {
+        match d {
+            Some((row, n, nan)) => {
+                summary.patches += n;
+                summary.nan_patches += nan;
+                rows.push(row);
+            }
+            None => summary.without_speed += 1,
+        }
+    }
+    summary.costmaps = rows.len();
+    let mut meta = BTreeMap::new();
+    meta.insert("grid_definition".to_string(), "cell (r, c) is the cost of the patch_px x patch_px IR patch whose top-left pixel is (c * stride, r * stride); rows = floor((h - patch_px) / stride + 1), cols = floor((w - patch_px) / stride + 1)".to_string());
+    meta.insert("nan_rule".into(), format!("NaN where the variant reads the RGB and more than {MAX_MISSING_RGB} of the patch's warped RGB pixels have no source"));
+    meta.insert(
+        "png_definition".into(),
+        format!(
+            "16-bit grey, round(cost * png_scale) clamped to 0..{}, {} where the cost is NaN",
+            render::PNG_NODATA - 1,
+            render::PNG_NODATA
+        ),
+    );
+    meta.insert("overlay_definition".into(), format!("viridis of each pixel's cost (the mean of the patches holding it) from {} to {}, blended {} over the 8-bit IR; IR alone where no patch holds the pixel", range.0, range.1, render::OVERLAY_ALPHA));
+    meta.insert("bev_definition".into(), format!("{BEV_CELLS} x {BEV_CELLS} float32, bev[i, j] the cost at the IR pixel that sees the ground point x = bev_x_min_m + (i + 0.5) * bev_cell_m ahead of the vehicle frame, y = bev_y_min_m + (j + 0.5) * bev_cell_m (y to the left), z = ground_z_m; NaN where no patch holds that pixel or the camera does not see the point"));
+    meta.insert("ground_z_m".into(), view.ground_z_m.to_string());
+    meta.insert(
+        "model_config".into(),
+        serde_json::to_string(&net.config).unwrap_or_default(),
+    );
+    meta.insert(
+        "speed_source".into(),
+        match o.speed_mps {
+            Some(v) => format!("--speed {v}"),
+            None => "each pair's speed_mps (pairs without one left out)".into(),
+        },
+    );
+    table::write(&summary.table, &rows, &meta)?;
+    Ok(summary)
+}
