@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""Benchmark of the model (issue 10): training samples per second and seconds per epoch for the
+fusion variant at 64 px on 2 threads, and the `costmap` command as a whole (start-up and image
+I/O included) against ONNX Runtime's inference alone on the exported model, same patches, 2
+threads. Run with the peer venv's Python (it imports onnxruntime):
+
+    target/peers/venv/bin/python benches/model.py [--irispath target/release/irispath] [--seconds 8] [--epochs 2]
+"""
+import argparse
+import json
+import pathlib
+import tempfile
+import time
+
+import numpy as np
+import onnxruntime as ort
+import pyarrow.parquet as pq
+from PIL import Image
+
+from benchlib import ROOT, run
+
+
+def patches(data, cm):
+    pairs = {r['ir_stamp_ns']: r for r in pq.read_table(data / 'pairs/pairs.parquet').to_pylist()}
+    rgbs, irs, speeds = [], [], []
+    for r in pq.read_table(cm / 'costmaps.parquet').to_pylist():
+        p = pairs[r['ir_stamp_ns']]
+        i, s = r['patch_px'], r['stride']
+        ir = np.asarray(Image.open(data / 'pairs' / p['ir_path'])).astype(np.float32)
+        rgba = np.asarray(Image.open(data / 'pairs' / p['rgb_path']))
+        rgb = rgba[..., :3].astype(np.float32)
+        rgb[rgba[..., 3] == 0] = np.nan
+        for a in range(r['rows']):
+            for b in range(r['cols']):
+                irs.append(ir[a * s:a * s + i, b * s:b * s + i][None])
+                rgbs.append(rgb[a * s:a * s + i, b * s:b * s + i].transpose(2, 0, 1))
+                speeds.append([r['speed_mps']])
+    return {'rgb': np.stack(rgbs), 'ir': np.stack(irs), 'speed': np.array(speeds, np.float32)}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--irispath', default=str(ROOT / 'target/release/irispath'))
+    ap.add_argument('--seconds', type=float, default=8.0)
+    ap.add_argument('--epochs', type=int, default=2)
+    a = ap.parse_args()
+    bin_ = [a.irispath, '--threads', '2']
+    with tempfile.TemporaryDirectory() as tmp:
+        t = pathlib.Path(tmp)
+        data = t / 'data'
+        data.mkdir()
+        run(bin_ + ['synth', data / 'run.bag', '--format', 'ros1', '--seconds', a.seconds, '--rgb-size', '384x288'])
+        run(bin_ + ['pairs', data / 'run.run.toml', '-o', data / 'pairs'])
+        run(bin_ + ['labels', data / 'run.run.toml', '--hop-s', '0.25', '-o', data / 'labels.parquet'])
+        run(bin_ + ['train', data, '-o', t / 'model', '--patch-px', '64', '--epochs', a.epochs, '--batch', '8',
+                    '--val-block-s', '2.5', '--val-fraction', '0.4'])
+        rep = json.loads((t / 'model/training.json').read_text())
+        t0 = time.perf_counter()
+        run(bin_ + ['costmap', data, '-o', t / 'cm', '--model', t / 'model'])
+        costmap_s = time.perf_counter() - t0
+        run(bin_ + ['model', 'export', t / 'model', '-o', t / 'model.onnx'])
+        o = ort.SessionOptions()
+        o.intra_op_num_threads = 2
+        o.inter_op_num_threads = 1
+        sess = ort.InferenceSession(str(t / 'model.onnx'), o, providers=['CPUExecutionProvider'])
+        x = patches(data, t / 'cm')
+        n = len(x['speed'])
+        t0 = time.perf_counter()
+        for k in range(0, n, 16):
+            sess.run(['cost'], {name: v[k:k + 16] for name, v in x.items()})
+        ort_s = time.perf_counter() - t0
+    print(json.dumps({
+        'train_samples': rep['train_samples'], 'val_samples': rep['val_samples'],
+        'epoch_seconds': [round(e['seconds'], 2) for e in rep['epochs']],
+        'train_samples_per_second': round(rep['samples_per_second'], 2),
+        'costmap_patches': n, 'costmap_seconds': round(costmap_s, 2),
+        'onnxruntime_seconds': round(ort_s, 2), 'costmap_vs_onnxruntime': round(ort_s / costmap_s, 3),
+    }))
+
+
+if __name__ == '__main__':
+    main()
