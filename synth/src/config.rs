@@ -61,6 +61,12 @@ pub enum SynthError {
         /// How many layout variants were tried.
         attempts: u32,
     },
+    /// A lab scene option is out of range.
+    #[error("lab scene: {what}")]
+    BadLab {
+        /// What is wrong.
+        what: String,
+    },
     /// A truth file does not describe a scenario this code can rebuild.
     #[error("truth does not match this generator: {what}")]
     TruthMismatch {

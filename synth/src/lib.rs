@@ -14,6 +14,7 @@
 mod config;
 mod data;
 pub mod geodesy;
+pub mod lab;
 mod noise;
 mod rig;
 mod scenario;

@@ -2,7 +2,7 @@
 //! samples rendered and serialised in parallel, written in record-time order.
 
 mod manifest;
-mod messages;
+pub(crate) mod messages;
 
 pub use manifest::{manifest_path, manifest_text, write_run_manifest};
 

@@ -93,23 +93,32 @@ fn scan(
     }
 }
 
-/// One Mid360 scan starting at the context's stamp (the CustomMsg timebase).
-pub(crate) fn mid360_scan(ctx: &ScanContext, spec: &LivoxSpec) -> LivoxScan {
+/// Line, azimuth and elevation (radians, sensor frame) of ray `i` of a Mid360 scan fired `t`
+/// seconds after the run start.
+pub(crate) fn mid360_ray(spec: &LivoxSpec, i: u32, t: f64) -> (u8, f64, f64) {
     let lines = u32::from(spec.lines.max(1));
     let (e_lo, e_hi) = (
         spec.elevation_deg.0.to_radians(),
         spec.elevation_deg.1.to_radians(),
     );
     let (e_mid, e_amp) = ((e_lo + e_hi) / 2.0, (e_hi - e_lo) / 2.0);
+    let line = i % lines;
+    (
+        line as u8,
+        TAU * MID360_AZIMUTH_HZ * t + TAU * f64::from(line) / f64::from(lines),
+        e_mid + e_amp * (TAU * MID360_ELEVATION_HZ * t + MID360_LINE_PHASE * f64::from(line)).sin(),
+    )
+}
+
+/// One Mid360 scan starting at the context's stamp (the CustomMsg timebase).
+pub(crate) fn mid360_scan(ctx: &ScanContext, spec: &LivoxSpec) -> LivoxScan {
     let pattern = |i: u32, t: f64| {
-        let line = i % lines;
+        let (line, azimuth, elevation) = mid360_ray(spec, i, t);
         Ray {
             offset_ns: 0,
-            line: line as u8,
-            azimuth: TAU * MID360_AZIMUTH_HZ * t + TAU * f64::from(line) / f64::from(lines),
-            elevation: e_mid
-                + e_amp
-                    * (TAU * MID360_ELEVATION_HZ * t + MID360_LINE_PHASE * f64::from(line)).sin(),
+            line,
+            azimuth,
+            elevation,
         }
     };
     let mut points = Vec::with_capacity(spec.rays_per_scan as usize / 2);
