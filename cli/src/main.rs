@@ -53,6 +53,8 @@ enum Command {
     /// Rig calibrations: convert between yaml, kitti, kalibr, ros and urdf; show one.
     #[command(subcommand)]
     Calib(commands::calib::Action),
+    /// Targetless camera-LiDAR calibration of a still rig (LiDAR as the RGB-IR bridge).
+    Calibrate(commands::calibrate::Args),
     /// Synthesise a run and push it through every stage that exists.
     Demo(commands::demo::Args),
 }
@@ -81,6 +83,7 @@ fn main() -> ExitCode {
         Command::Synth(a) => commands::synth::run(a),
         Command::Demo(a) => commands::demo::run(a),
         Command::Calib(a) => commands::calib::run(a),
+        Command::Calibrate(a) => commands::calibrate::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::Convert(a) => commands::convert::run(a),
         Command::Release(a) => commands::release::run(a),

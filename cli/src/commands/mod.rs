@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod calib;
+pub mod calibrate;
 pub mod cat;
 pub mod convert;
 pub mod demo;

@@ -1,0 +1,318 @@
+//! The 6-DoF alignment of model edges (LiDAR points on contours and reflectivity steps) with
+//! image edges: a rotation grid search on a chamfer score for the basin, then Gauss-Newton on
+//! point-to-edge distances along the image edge normal with Tukey weights, over shrinking
+//! association gates; the uncertainty from a tile bootstrap of the last linearisation.
+//!
+//! Pose updates are left-multiplied in the camera frame: T <- exp(delta) T, delta = (v, w)
+//! with v a translation and w a rotation vector, both in the camera's axes.
+
+use crate::edges::EdgeMap;
+use crate::render::ModelEdge;
+use irispath_calib::CameraModel;
+use nalgebra::{
+    Isometry3, Matrix6, Point3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
+};
+
+/// Edges whose normals differ by more than this (cosine) are not associated.
+const MIN_NORMAL_COSINE: f64 = 0.8;
+/// Most model edges used by the grid search (a fixed stride through them).
+const SEARCH_EDGES: usize = 4000;
+/// Gauss-Newton damping added to the normal equations' diagonal.
+const DAMPING: f64 = 1e-6;
+/// Side of the bootstrap tiles, pixels.
+const TILE_PX: f64 = 32.0;
+/// Bootstrap resamples.
+const BOOTSTRAP_DRAWS: usize = 200;
+/// Fewest associated edges for a solve.
+pub const MIN_CORRESPONDENCES: usize = 30;
+
+/// exp(delta) as an isometry.
+pub fn exp(delta: &Vector6<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(delta[0], delta[1], delta[2]),
+        UnitQuaternion::from_scaled_axis(Vector3::new(delta[3], delta[4], delta[5])),
+    )
+}
+
+/// Pixel of a camera-frame point.
+fn pixel(camera: &CameraModel, p: &Point3<f64>) -> Option<Vector2<f64>> {
+    let px = camera.project(p)?;
+    camera.contains(&px).then_some(px.coords)
+}
+
+/// d pixel / d point (2x3), by central differences.
+fn projection_jacobian(camera: &CameraModel, p: &Point3<f64>) -> Option<[Vector3<f64>; 2]> {
+    let h = 1e-6 * p.coords.norm().max(1.0);
+    let mut cols = [Vector2::zeros(); 3];
+    for (a, col) in cols.iter_mut().enumerate() {
+        let mut lo = *p;
+        let mut hi = *p;
+        lo[a] -= h;
+        hi[a] += h;
+        *col = (camera.project(&hi)?.coords - camera.project(&lo)?.coords) / (2.0 * h);
+    }
+    Some([
+        Vector3::new(cols[0].x, cols[1].x, cols[2].x),
+        Vector3::new(cols[0].y, cols[1].y, cols[2].y),
+    ])
+}
+
+/// The chamfer score of a pose: how many model edges land near a compatible image edge.
+fn score(
+    model: &[ModelEdge],
+    stride: usize,
+    map: &EdgeMap,
+    camera: &CameraModel,
+    pose: &Isometry3<f64>,
+    sigma_px: f64,
+) -> f64 {
+    let mut s = 0.0;
+    for m in model.iter().step_by(stride) {
+        let Some(px) = pixel(camera, &(pose * m.point)) else {
+            continue;
+        };
+        let Some(e) = map.nearest_to(px.x, px.y) else {
+            continue;
+        };
+        if m.normal.dot(&e.normal).abs() < MIN_NORMAL_COSINE {
+            continue;
+        }
+        let d2 = (px - e.pos).norm_squared();
+        s += (-0.5 * d2 / (sigma_px * sigma_px)).exp();
+    }
+    s
+}
+
+/// A grid of rotations about the camera centre.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchGrid {
+    /// Half width about the camera's x and y axes, degrees.
+    pub half_deg: f64,
+    /// Half width about its optical axis, degrees.
+    pub half_roll_deg: f64,
+    /// Step, degrees.
+    pub step_deg: f64,
+    /// Scale of the chamfer score, pixels.
+    pub sigma_px: f64,
+}
+
+/// The best rotation of `pose` about the camera centre on `grid` by the chamfer score.
+pub fn grid_search(
+    model: &[ModelEdge],
+    map: &EdgeMap,
+    camera: &CameraModel,
+    pose: &Isometry3<f64>,
+    grid: &SearchGrid,
+) -> Isometry3<f64> {
+    let SearchGrid {
+        half_deg,
+        half_roll_deg,
+        step_deg,
+        sigma_px,
+    } = *grid;
+    let stride = model.len().div_ceil(SEARCH_EDGES).max(1);
+    let n = (half_deg / step_deg).round() as i32;
+    let nr = (half_roll_deg / step_deg).round() as i32;
+    let mut best = (score(model, stride, map, camera, pose, sigma_px), *pose);
+    let candidates: Vec<(i32, i32, i32)> = (-n..=n)
+        .flat_map(|i| (-n..=n).flat_map(move |j| (-nr..=nr).map(move |k| (i, j, k))))
+        .collect();
+    use rayon::prelude::*;
+    let scored: Vec<(f64, Isometry3<f64>)> = candidates
+        .par_iter()
+        .map(|&(i, j, k)| {
+            let w = Vector3::new(f64::from(i), f64::from(j), f64::from(k)) * step_deg.to_radians();
+            let cand = exp(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z)) * pose;
+            (score(model, stride, map, camera, &cand, sigma_px), cand)
+        })
+        .collect();
+    // First best in grid order: deterministic whatever the thread count.
+    for (s, cand) in scored {
+        if s > best.0 {
+            best = (s, cand);
+        }
+    }
+    best.1
+}
+
+/// One associated model edge, linearised.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    j: Vector6<f64>,
+    r: f64,
+    w: f64,
+    tile: (i32, i32),
+}
+
+fn associate(
+    model: &[ModelEdge],
+    map: &EdgeMap,
+    camera: &CameraModel,
+    pose: &Isometry3<f64>,
+    gate_px: f64,
+) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for m in model {
+        let pc = pose * m.point;
+        let Some(px) = pixel(camera, &pc) else {
+            continue;
+        };
+        let Some(e) = map.nearest_to(px.x, px.y) else {
+            continue;
+        };
+        if m.normal.dot(&e.normal).abs() < MIN_NORMAL_COSINE {
+            continue;
+        }
+        let r = e.normal.dot(&(px - e.pos));
+        if r.abs() > gate_px || (px - e.pos).norm() > 2.0 * gate_px {
+            continue;
+        }
+        let Some([dx, dy]) = projection_jacobian(camera, &pc) else {
+            continue;
+        };
+        let dn = dx * e.normal.x + dy * e.normal.y;
+        // d point / d delta = [I | -[p]x].
+        let p = pc.coords;
+        let jr = p.cross(&dn);
+        let u = (r / gate_px).clamp(-1.0, 1.0);
+        let w = (1.0 - u * u).powi(2);
+        rows.push(Row {
+            j: Vector6::new(dn.x, dn.y, dn.z, jr.x, jr.y, jr.z),
+            r,
+            w,
+            tile: (
+                (px.x / TILE_PX).floor() as i32,
+                (px.y / TILE_PX).floor() as i32,
+            ),
+        });
+    }
+    rows
+}
+
+fn normal_equations<'a>(
+    rows: impl Iterator<Item = (&'a Row, f64)>,
+) -> (Matrix6<f64>, Vector6<f64>) {
+    let mut h = Matrix6::zeros();
+    let mut g = Vector6::zeros();
+    for (row, k) in rows {
+        let w = row.w * k;
+        h += row.j * row.j.transpose() * w;
+        g += row.j * (row.r * w);
+    }
+    (h, g)
+}
+
+/// The outcome of an alignment.
+#[derive(Clone, Debug)]
+pub struct Alignment {
+    /// x_camera = pose x_lidar.
+    pub pose: Isometry3<f64>,
+    /// Covariance of delta (translation m, rotation rad) in the camera's axes.
+    pub covariance: Matrix6<f64>,
+    /// Weighted RMS of the point-to-edge residuals, pixels.
+    pub residual_px: f64,
+    /// Associated model edges at the end.
+    pub correspondences: usize,
+}
+
+/// Gauss-Newton on the point-to-edge distances within `gate_px`, `iterations` times.
+pub fn refine(
+    model: &[ModelEdge],
+    map: &EdgeMap,
+    camera: &CameraModel,
+    pose: &Isometry3<f64>,
+    gate_px: f64,
+    iterations: usize,
+) -> Option<Isometry3<f64>> {
+    let mut pose = *pose;
+    for _ in 0..iterations {
+        let rows = associate(model, map, camera, &pose, gate_px);
+        if rows.len() < MIN_CORRESPONDENCES {
+            return None;
+        }
+        let (mut h, g) = normal_equations(rows.iter().map(|r| (r, 1.0)));
+        for i in 0..6 {
+            h[(i, i)] += DAMPING * (1.0 + h[(i, i)]);
+        }
+        let delta = h.cholesky()?.solve(&(-g));
+        pose = exp(&delta) * pose;
+        if delta.norm() < 1e-7 {
+            break;
+        }
+    }
+    Some(pose)
+}
+
+/// A small deterministic generator for the bootstrap.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+}
+
+/// Residual and uncertainty at `pose`: the weighted RMS and a bootstrap over image tiles of
+/// the Gauss-Newton step (tiles keep the correlation of points along one edge together).
+pub fn assess(
+    model: &[ModelEdge],
+    map: &EdgeMap,
+    camera: &CameraModel,
+    pose: &Isometry3<f64>,
+    gate_px: f64,
+) -> Option<Alignment> {
+    let rows = associate(model, map, camera, pose, gate_px);
+    if rows.len() < MIN_CORRESPONDENCES {
+        return None;
+    }
+    let wsum: f64 = rows.iter().map(|r| r.w).sum();
+    let residual_px = (rows.iter().map(|r| r.w * r.r * r.r).sum::<f64>() / wsum.max(1e-12)).sqrt();
+    let mut tiles: Vec<(i32, i32)> = rows.iter().map(|r| r.tile).collect();
+    tiles.sort_unstable();
+    tiles.dedup();
+    let tile_of: Vec<usize> = rows
+        .iter()
+        .map(|r| tiles.binary_search(&r.tile).unwrap_or(0))
+        .collect();
+    let mut per_tile = vec![(Matrix6::zeros(), Vector6::zeros()); tiles.len()];
+    for (row, &t) in rows.iter().zip(&tile_of) {
+        per_tile[t].0 += row.j * row.j.transpose() * row.w;
+        per_tile[t].1 += row.j * (row.r * row.w);
+    }
+    let mut rng = SplitMix(0x5eed_ca11_b4a7_e000 ^ rows.len() as u64);
+    let mut draws = Vec::with_capacity(BOOTSTRAP_DRAWS);
+    for _ in 0..BOOTSTRAP_DRAWS {
+        let mut h = Matrix6::zeros();
+        let mut g = Vector6::zeros();
+        for _ in 0..tiles.len() {
+            let t = (rng.next() % tiles.len() as u64) as usize;
+            h += per_tile[t].0;
+            g += per_tile[t].1;
+        }
+        for i in 0..6 {
+            h[(i, i)] += DAMPING * (1.0 + h[(i, i)]);
+        }
+        if let Some(c) = h.cholesky() {
+            draws.push(c.solve(&(-g)));
+        }
+    }
+    if draws.len() < BOOTSTRAP_DRAWS / 2 {
+        return None;
+    }
+    let mean = draws.iter().sum::<Vector6<f64>>() / draws.len() as f64;
+    let covariance = draws
+        .iter()
+        .map(|d| (d - mean) * (d - mean).transpose())
+        .sum::<Matrix6<f64>>()
+        / (draws.len() - 1) as f64;
+    Some(Alignment {
+        pose: *pose,
+        covariance,
+        residual_px,
+        correspondences: rows.len(),
+    })
+}

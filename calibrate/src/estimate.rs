@@ -1,0 +1,98 @@
+//! One camera-LiDAR pair: from the guess to the estimate, re-rendering the cloud at each
+//! estimate, and the uncertainty of the result.
+
+use crate::align::{assess, grid_search, refine, Alignment, SearchGrid};
+use crate::edges::edge_map;
+use crate::image::Gray;
+use crate::input::LidarPoint;
+use crate::render::{cell_scale, render};
+use irispath_calib::CameraModel;
+use nalgebra::Isometry3;
+
+/// Projected LiDAR points per rendered cell.
+const POINTS_PER_CELL: f64 = 1.5;
+/// Half width of the coarse rotation search about the camera's x and y axes, degrees.
+const SEARCH_HALF_DEG: f64 = 6.0;
+/// ... about its optical axis, degrees.
+const SEARCH_ROLL_DEG: f64 = 3.0;
+/// Association gates of the refinement levels, degrees of view.
+const GATES_DEG: [f64; 4] = [0.8, 0.4, 0.2, 0.12];
+/// Smallest association gate, pixels.
+const MIN_GATE_PX: f64 = 1.5;
+/// Re-renderings per level.
+const RENDERS_PER_LEVEL: usize = 3;
+/// Gauss-Newton iterations per rendering.
+const ITERATIONS: usize = 6;
+
+/// What the estimation of one pair needs.
+pub struct PairInput<'a> {
+    /// The camera's mean frame over the still segment.
+    pub image: &'a Gray,
+    /// Its model.
+    pub camera: &'a CameraModel,
+    /// The accumulated cloud, LiDAR frame.
+    pub points: &'a [LidarPoint],
+    /// x_camera = guess x_lidar.
+    pub guess: Isometry3<f64>,
+    /// Whether LiDAR reflectivity edges are expected to show in the image (RGB).
+    pub reflectivity_edges: bool,
+}
+
+/// Why a pair could not be estimated.
+pub enum EstimateFailure {
+    /// Too few model edges in view at the guess.
+    NoStructure(usize),
+    /// Too few edges associated at some level.
+    Lost,
+}
+
+/// Estimates x_camera = T x_lidar.
+pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
+    let camera = input.camera;
+    let image = input.image.normalised(0.01, 0.99);
+    let px_per_deg = camera.fx.to_radians();
+    let scale = cell_scale(input.points, camera, &input.guess, POINTS_PER_CELL);
+    let model_at = |pose: &Isometry3<f64>| {
+        render(input.points, camera, pose, scale).edges(
+            input.points,
+            pose,
+            input.reflectivity_edges,
+        )
+    };
+    let model = model_at(&input.guess);
+    if model.len() < 50 {
+        return Err(EstimateFailure::NoStructure(model.len()));
+    }
+    // Coarse: the rotation basin on a blurred image.
+    let coarse_sigma = (0.5 * px_per_deg).max(1.5);
+    let coarse = edge_map(&image, coarse_sigma, (4.0 * coarse_sigma).ceil() as usize);
+    let wide = SearchGrid {
+        half_deg: SEARCH_HALF_DEG,
+        half_roll_deg: SEARCH_ROLL_DEG,
+        step_deg: 1.0,
+        sigma_px: coarse_sigma,
+    };
+    let mut pose = grid_search(&model, &coarse, camera, &input.guess, &wide);
+    let fine = SearchGrid {
+        half_deg: 1.0,
+        half_roll_deg: 1.0,
+        step_deg: 0.25,
+        sigma_px: coarse_sigma * 0.6,
+    };
+    pose = grid_search(&model, &coarse, camera, &pose, &fine);
+    let mut last_gate = MIN_GATE_PX;
+    let mut map = coarse;
+    for gate_deg in GATES_DEG {
+        let gate = (gate_deg * px_per_deg).max(MIN_GATE_PX);
+        let sigma = (gate / 3.0).max(0.8);
+        map = edge_map(&image, sigma, (2.0 * gate).ceil() as usize + 1);
+        for _ in 0..RENDERS_PER_LEVEL {
+            let model = model_at(&pose);
+            pose = refine(&model, &map, camera, &pose, gate, ITERATIONS)
+                .ok_or(EstimateFailure::Lost)?;
+        }
+        last_gate = gate;
+    }
+    let model = model_at(&pose);
+    assess(&model, &map, camera, &pose, last_gate).ok_or(EstimateFailure::Lost)
+}
