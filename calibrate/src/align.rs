@@ -7,8 +7,8 @@
 //! with v a translation and w a rotation vector, both in the camera's axes.
 
 use crate::edges::EdgeMap;
+use crate::projector::Projector;
 use crate::render::ModelEdge;
-use irispath_calib::CameraModel;
 use nalgebra::{
     Isometry3, Matrix6, Point3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
 };
@@ -35,13 +35,13 @@ pub fn exp(delta: &Vector6<f64>) -> Isometry3<f64> {
 }
 
 /// Pixel of a camera-frame point.
-fn pixel(camera: &CameraModel, p: &Point3<f64>) -> Option<Vector2<f64>> {
+fn pixel(camera: &Projector<'_>, p: &Point3<f64>) -> Option<Vector2<f64>> {
     let px = camera.project(p)?;
     camera.contains(&px).then_some(px.coords)
 }
 
 /// d pixel / d point (2x3), by central differences.
-fn projection_jacobian(camera: &CameraModel, p: &Point3<f64>) -> Option<[Vector3<f64>; 2]> {
+fn projection_jacobian(camera: &Projector<'_>, p: &Point3<f64>) -> Option<[Vector3<f64>; 2]> {
     let h = 1e-6 * p.coords.norm().max(1.0);
     let mut cols = [Vector2::zeros(); 3];
     for (a, col) in cols.iter_mut().enumerate() {
@@ -62,7 +62,7 @@ fn score(
     model: &[ModelEdge],
     stride: usize,
     map: &EdgeMap,
-    camera: &CameraModel,
+    camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     sigma_px: f64,
 ) -> f64 {
@@ -100,10 +100,28 @@ pub struct SearchGrid {
 pub fn grid_search(
     model: &[ModelEdge],
     map: &EdgeMap,
-    camera: &CameraModel,
+    camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     grid: &SearchGrid,
 ) -> Isometry3<f64> {
+    grid_basins(model, map, camera, pose, grid, 1, 0.0)
+        .into_iter()
+        .next()
+        .unwrap_or(*pose)
+}
+
+/// The `count` best rotations of `pose` on `grid` by the chamfer score, each at least
+/// `apart_deg` from the better ones: the candidate basins, best first. The unrotated pose
+/// is among the candidates.
+pub fn grid_basins(
+    model: &[ModelEdge],
+    map: &EdgeMap,
+    camera: &Projector<'_>,
+    pose: &Isometry3<f64>,
+    grid: &SearchGrid,
+    count: usize,
+    apart_deg: f64,
+) -> Vec<Isometry3<f64>> {
     let SearchGrid {
         half_deg,
         half_roll_deg,
@@ -113,26 +131,39 @@ pub fn grid_search(
     let stride = model.len().div_ceil(SEARCH_EDGES).max(1);
     let n = (half_deg / step_deg).round() as i32;
     let nr = (half_roll_deg / step_deg).round() as i32;
-    let mut best = (score(model, stride, map, camera, pose, sigma_px), *pose);
-    let candidates: Vec<(i32, i32, i32)> = (-n..=n)
+    let candidates: Vec<Vector3<f64>> = (-n..=n)
         .flat_map(|i| (-n..=n).flat_map(move |j| (-nr..=nr).map(move |k| (i, j, k))))
+        .map(|(i, j, k)| Vector3::new(f64::from(i), f64::from(j), f64::from(k)) * step_deg)
         .collect();
     use rayon::prelude::*;
-    let scored: Vec<(f64, Isometry3<f64>)> = candidates
+    let mut scored: Vec<(f64, usize)> = candidates
         .par_iter()
-        .map(|&(i, j, k)| {
-            let w = Vector3::new(f64::from(i), f64::from(j), f64::from(k)) * step_deg.to_radians();
+        .enumerate()
+        .map(|(idx, w_deg)| {
+            let w = w_deg.map(f64::to_radians);
             let cand = exp(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z)) * pose;
-            (score(model, stride, map, camera, &cand, sigma_px), cand)
+            (score(model, stride, map, camera, &cand, sigma_px), idx)
         })
         .collect();
-    // First best in grid order: deterministic whatever the thread count.
-    for (s, cand) in scored {
-        if s > best.0 {
-            best = (s, cand);
+    // Best first, ties in grid order: deterministic whatever the thread count.
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let mut picked: Vec<Vector3<f64>> = Vec::new();
+    for (_, idx) in scored {
+        if picked.len() >= count {
+            break;
+        }
+        let w = candidates[idx];
+        if picked.iter().all(|p| (p - w).norm() >= apart_deg) {
+            picked.push(w);
         }
     }
-    best.1
+    picked
+        .into_iter()
+        .map(|w| {
+            let w = w.map(f64::to_radians);
+            exp(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z)) * pose
+        })
+        .collect()
 }
 
 /// One associated model edge, linearised.
@@ -147,7 +178,7 @@ struct Row {
 fn associate(
     model: &[ModelEdge],
     map: &EdgeMap,
-    camera: &CameraModel,
+    camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     gate_px: f64,
 ) -> Vec<Row> {
@@ -219,7 +250,7 @@ pub struct Alignment {
 pub fn refine(
     model: &[ModelEdge],
     map: &EdgeMap,
-    camera: &CameraModel,
+    camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     gate_px: f64,
     iterations: usize,
@@ -243,6 +274,21 @@ pub fn refine(
     Some(pose)
 }
 
+/// The weighted support of `pose`: the sum of the Tukey weights of the model edges
+/// associated within `gate_px`, to compare candidate basins on one edge map.
+pub fn support(
+    model: &[ModelEdge],
+    map: &EdgeMap,
+    camera: &Projector<'_>,
+    pose: &Isometry3<f64>,
+    gate_px: f64,
+) -> f64 {
+    associate(model, map, camera, pose, gate_px)
+        .iter()
+        .map(|r| r.w)
+        .sum()
+}
+
 /// A small deterministic generator for the bootstrap.
 struct SplitMix(u64);
 
@@ -261,7 +307,7 @@ impl SplitMix {
 pub fn assess(
     model: &[ModelEdge],
     map: &EdgeMap,
-    camera: &CameraModel,
+    camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     gate_px: f64,
 ) -> Option<Alignment> {

@@ -1,10 +1,11 @@
 //! One camera-LiDAR pair: from the guess to the estimate, re-rendering the cloud at each
 //! estimate, and the uncertainty of the result.
 
-use crate::align::{assess, grid_search, refine, Alignment, SearchGrid};
-use crate::edges::edge_map;
+use crate::align::{assess, grid_basins, grid_search, refine, support, Alignment, SearchGrid};
+use crate::edges::{edge_map, EdgeMap};
 use crate::image::Gray;
 use crate::input::LidarPoint;
+use crate::projector::Projector;
 use crate::render::{cell_scale, render};
 use irispath_calib::CameraModel;
 use nalgebra::Isometry3;
@@ -23,6 +24,10 @@ const MIN_GATE_PX: f64 = 1.5;
 const RENDERS_PER_LEVEL: usize = 3;
 /// Gauss-Newton iterations per rendering.
 const ITERATIONS: usize = 6;
+/// Candidate basins of the coarse search carried through the first refinement level.
+const BASINS: usize = 3;
+/// Least separation of two candidate basins, degrees.
+const BASINS_APART_DEG: f64 = 1.5;
 
 /// What the estimation of one pair needs.
 pub struct PairInput<'a> {
@@ -48,22 +53,19 @@ pub enum EstimateFailure {
 
 /// Estimates x_camera = T x_lidar.
 pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
-    let camera = input.camera;
+    let camera = &Projector::new(input.camera);
     let image = input.image.normalised(0.01, 0.99);
-    let px_per_deg = camera.fx.to_radians();
+    let px_per_deg = input.camera.fx.to_radians();
     let scale = cell_scale(input.points, camera, &input.guess, POINTS_PER_CELL);
-    let model_at = |pose: &Isometry3<f64>| {
-        render(input.points, camera, pose, scale).edges(
-            input.points,
-            pose,
-            input.reflectivity_edges,
-        )
+    let model_at = |pose: &Isometry3<f64>, reflectivity: bool| {
+        render(input.points, camera, pose, scale).edges(input.points, pose, reflectivity)
     };
-    let model = model_at(&input.guess);
+    let edges = input.reflectivity_edges;
+    let model = model_at(&input.guess, edges);
     if model.len() < 50 {
         return Err(EstimateFailure::NoStructure(model.len()));
     }
-    // Coarse: the rotation basin on a blurred image.
+    // Coarse: the rotation basins on a blurred image.
     let coarse_sigma = (0.5 * px_per_deg).max(1.5);
     let coarse = edge_map(&image, coarse_sigma, (4.0 * coarse_sigma).ceil() as usize);
     let wide = SearchGrid {
@@ -72,27 +74,61 @@ pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
         step_deg: 1.0,
         sigma_px: coarse_sigma,
     };
-    let mut pose = grid_search(&model, &coarse, camera, &input.guess, &wide);
     let fine = SearchGrid {
         half_deg: 1.0,
         half_roll_deg: 1.0,
         step_deg: 0.25,
         sigma_px: coarse_sigma * 0.6,
     };
-    pose = grid_search(&model, &coarse, camera, &pose, &fine);
-    let mut last_gate = MIN_GATE_PX;
-    let mut map = coarse;
-    for gate_deg in GATES_DEG {
+    let level = |gate_deg: f64| {
         let gate = (gate_deg * px_per_deg).max(MIN_GATE_PX);
         let sigma = (gate / 3.0).max(0.8);
-        map = edge_map(&image, sigma, (2.0 * gate).ceil() as usize + 1);
+        (
+            gate,
+            edge_map(&image, sigma, (2.0 * gate).ceil() as usize + 1),
+        )
+    };
+    let run_level = |pose: Isometry3<f64>, gate: f64, map: &EdgeMap| {
+        let mut pose = pose;
         for _ in 0..RENDERS_PER_LEVEL {
-            let model = model_at(&pose);
-            pose = refine(&model, &map, camera, &pose, gate, ITERATIONS)
-                .ok_or(EstimateFailure::Lost)?;
+            let model = model_at(&pose, edges);
+            pose = refine(&model, map, camera, &pose, gate, ITERATIONS)?;
         }
-        last_gate = gate;
+        Some(pose)
+    };
+    // Each candidate basin through the first level; the one with the most support goes on.
+    let (gate0, map0) = level(GATES_DEG[0]);
+    let mut best: Option<(f64, Isometry3<f64>)> = None;
+    for start in grid_basins(
+        &model,
+        &coarse,
+        camera,
+        &input.guess,
+        &wide,
+        BASINS,
+        BASINS_APART_DEG,
+    ) {
+        let start = grid_search(&model, &coarse, camera, &start, &fine);
+        let Some(pose) = run_level(start, gate0, &map0) else {
+            continue;
+        };
+        let s = support(&model_at(&pose, edges), &map0, camera, &pose, gate0);
+        tracing::debug!(
+            support = s,
+            from_guess_deg = (pose * input.guess.inverse()).rotation.angle().to_degrees(),
+            "candidate basin"
+        );
+        if best.is_none_or(|(b, _)| s > b) {
+            best = Some((s, pose));
+        }
     }
-    let model = model_at(&pose);
+    let mut pose = best.ok_or(EstimateFailure::Lost)?.1;
+    let (mut last_gate, mut map) = (gate0, map0);
+    for gate_deg in &GATES_DEG[1..] {
+        let (gate, m) = level(*gate_deg);
+        pose = run_level(pose, gate, &m).ok_or(EstimateFailure::Lost)?;
+        (last_gate, map) = (gate, m);
+    }
+    let model = model_at(&pose, edges);
     assess(&model, &map, camera, &pose, last_gate).ok_or(EstimateFailure::Lost)
 }

@@ -21,6 +21,7 @@ pub mod input;
 pub mod outcome;
 pub mod overlay;
 pub mod pair;
+pub mod projector;
 pub mod render;
 pub mod still;
 
@@ -74,11 +75,6 @@ fn camera_pairs(opts: &CalibrateOptions) -> Result<(Vec<Pair>, bool), CalibrateE
             PairSpec::RgbIr => rgb_ir = true,
         }
     }
-    if pairs.is_empty() {
-        return Err(CalibrateError::BadPair {
-            given: "(none)".to_owned(),
-        });
-    }
     if rgb_ir {
         let lidar_of = |c: CameraRole| pairs.iter().find(|p| p.camera == c).map(|p| p.lidar);
         if lidar_of(CameraRole::Rgb).is_none()
@@ -88,6 +84,11 @@ fn camera_pairs(opts: &CalibrateOptions) -> Result<(Vec<Pair>, bool), CalibrateE
                 given: "rgb:ir (it is composed through a LiDAR: also give rgb:LIDAR and ir:LIDAR with the same LIDAR)".to_owned(),
             });
         }
+    }
+    if pairs.is_empty() {
+        return Err(CalibrateError::BadPair {
+            given: "(none)".to_owned(),
+        });
     }
     Ok((pairs, rgb_ir))
 }

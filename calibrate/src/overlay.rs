@@ -4,6 +4,7 @@
 use crate::edges::edge_map;
 use crate::image::Gray;
 use crate::input::LidarPoint;
+use crate::projector::Projector;
 use crate::render::render;
 use crate::CalibrateError;
 use image::{Rgb, RgbImage};
@@ -57,7 +58,7 @@ pub fn points_overlay(
     pose: &Isometry3<f64>,
 ) -> RgbImage {
     let mut canvas = grey_canvas(img);
-    let r = render(points, camera, pose, 1.0);
+    let r = render(points, &Projector::new(camera), pose, 1.0);
     for &i in r.index.iter().filter(|&&i| i != crate::render::EMPTY) {
         let pc = pose * points[i as usize].p;
         let Some(px) = camera.project(&pc) else {
@@ -94,7 +95,7 @@ pub fn rgb_ir_blend(
         data: edges.magnitude.clone(),
     }
     .quantiles(0.0, 0.98);
-    let r = render(points, ir_camera, ir_from_lidar, 0.5);
+    let r = render(points, &Projector::new(ir_camera), ir_from_lidar, 0.5);
     RgbImage::from_fn(base.width as u32, base.height as u32, |x, y| {
         let v = base.data[y as usize * base.width + x as usize];
         let cx = ((f64::from(x) + 0.5) * r.scale).floor() as usize;

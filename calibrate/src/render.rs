@@ -4,7 +4,7 @@
 //! occluding contours (foreground side of depth jumps) and reflectivity edges.
 
 use crate::input::LidarPoint;
-use irispath_calib::CameraModel;
+use crate::projector::Projector;
 use nalgebra::{Isometry3, Point3, Vector2};
 
 /// Marks an empty z-buffer cell.
@@ -62,7 +62,7 @@ pub struct Rendering {
 /// The cell scale that gives about `points_per_cell` projected points per cell.
 pub fn cell_scale(
     points: &[LidarPoint],
-    camera: &CameraModel,
+    camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     points_per_cell: f64,
 ) -> f64 {
@@ -74,7 +74,7 @@ pub fn cell_scale(
                 .is_some_and(|px| camera.contains(&px))
         })
         .count();
-    let pixels = f64::from(camera.width) * f64::from(camera.height);
+    let pixels = f64::from(camera.camera.width) * f64::from(camera.camera.height);
     ((inside as f64 / points_per_cell) / pixels)
         .sqrt()
         .clamp(0.05, 1.0)
@@ -83,12 +83,12 @@ pub fn cell_scale(
 /// Renders `points` (LiDAR frame) into `camera` at `pose` (x_camera = pose x_lidar).
 pub fn render(
     points: &[LidarPoint],
-    camera: &CameraModel,
+    camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     scale: f64,
 ) -> Rendering {
-    let w = ((f64::from(camera.width) * scale).round() as usize).max(1);
-    let h = ((f64::from(camera.height) * scale).round() as usize).max(1);
+    let w = ((f64::from(camera.camera.width) * scale).round() as usize).max(1);
+    let h = ((f64::from(camera.camera.height) * scale).round() as usize).max(1);
     let mut index = vec![EMPTY; w * h];
     let mut zbuf = vec![f32::INFINITY; w * h];
     for (i, lp) in points.iter().enumerate() {

@@ -1,11 +1,13 @@
-//! The still segment: the longest stretch of camera frames that differ from the one before
-//! by no more than sensor noise.
+//! The still segment: the longest stretch of camera frames that differ from the stretch's
+//! first frame by no more than sensor noise.
 
 /// Mean absolute thumbnail difference, as a fraction of the thumbnail's value spread, below
-/// which two consecutive frames count as taken from the same place.
+/// which a frame counts as taken from the same place as the first frame of its stretch.
 pub const STILL_DIFFERENCE: f32 = 0.01;
 /// Fewest frames of a still segment.
 pub const MIN_STILL_FRAMES: usize = 3;
+/// Shortest still segment, seconds (a slow drive has a few near-identical frames).
+pub const MIN_STILL_SECONDS: f64 = 0.5;
 
 /// A stretch of the run, stamps in Unix nanoseconds, both ends included.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,7 +58,8 @@ pub fn find_still(
     let mut run_start = 0usize;
     for i in 1..=frames.len() {
         let still = i < frames.len() && {
-            let (a, b) = (&frames[i - 1].1, &frames[i].1);
+            // Against the stretch's first frame: slow motion adds up.
+            let (a, b) = (&frames[run_start].1, &frames[i].1);
             let d =
                 a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f32>() / a.len().max(1) as f32;
             let rel = d / spread(a);
@@ -70,13 +73,19 @@ pub fn find_still(
         }
     }
     match best {
-        Some((s, e)) if e + 1 - s >= MIN_STILL_FRAMES => Ok(Segment {
+        Some((s, e))
+            if e + 1 - s >= MIN_STILL_FRAMES
+                && (frames[e].0 - frames[s].0) as f64 * 1e-9 >= MIN_STILL_SECONDS =>
+        {
+            Ok(Segment {
             start_ns: frames[s].0,
             end_ns: frames[e].0,
-        }),
+            })
+        }
         _ => Err(format!(
-            "no still segment: no {MIN_STILL_FRAMES} consecutive camera frames differ by less than \
-             {:.0}% of their spread (the rig moves; give --segment S..E to use a stretch anyway)",
+            "no still segment: no {MIN_STILL_FRAMES} or more camera frames over {MIN_STILL_SECONDS} s \
+             differ from the first of them by less than {:.0}% of its spread (the rig moves; give \
+             --segment S..E to use a stretch anyway)",
             STILL_DIFFERENCE * 100.0
         )),
     }
@@ -86,8 +95,12 @@ pub fn find_still(
 mod tests {
     use super::*;
 
-    fn frame(t: u64, shift: f32) -> (u64, Vec<f32>) {
-        (t, (0..16).map(|i| i as f32 * 10.0 + shift).collect())
+    /// Frame `i`, a quarter second after the one before.
+    fn frame(i: u64, shift: f32) -> (u64, Vec<f32>) {
+        (
+            i * 250_000_000,
+            (0..16).map(|i| i as f32 * 10.0 + shift).collect(),
+        )
     }
 
     #[test]
@@ -104,10 +117,23 @@ mod tests {
         assert_eq!(
             find_still(&frames, None),
             Ok(Segment {
-                start_ns: 1,
-                end_ns: 4
+                start_ns: 250_000_000,
+                end_ns: 1_000_000_000
             })
         );
+        // Three near-identical frames within a tenth of a second are no still segment.
+        let brief: Vec<_> = (0..6)
+            .map(|i| {
+                (
+                    i * 40_000_000,
+                    frame(0, if i < 3 { 0.0 } else { 50.0 * i as f32 }).1,
+                )
+            })
+            .collect();
+        assert!(find_still(&brief, None).is_err_and(|e| e.contains("no still segment")));
+        // Slow motion adds up against the stretch's first frame.
+        let creeping: Vec<_> = (0..10).map(|i| frame(i, i as f32)).collect();
+        assert!(find_still(&creeping, None).is_err_and(|e| e.contains("no still segment")));
         let moving: Vec<_> = (0..10).map(|i| frame(i, i as f32 * 20.0)).collect();
         assert!(find_still(&moving, None).is_err_and(|e| e.contains("no still segment")));
         assert_eq!(
