@@ -67,6 +67,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    die_quietly_on_a_closed_pipe();
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -111,5 +112,16 @@ fn main() -> ExitCode {
             eprintln!("error: {}", exit::describe(&e));
             ExitCode::from(exit::FAILURE)
         }
+    }
+}
+
+/// `irispath ... | head` closes the pipe early: end like other Unix tools (killed by SIGPIPE,
+/// nothing on stderr) instead of panicking in `println!` on the EPIPE that Rust's ignored
+/// SIGPIPE turns every later write into.
+fn die_quietly_on_a_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first in main, before any thread exists; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

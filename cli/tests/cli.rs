@@ -194,3 +194,21 @@ fn msg_path_supplies_missing_definitions() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
 }
+
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_the_output_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    // `irispath calib show | head -0`: the reader is gone before the first line is written.
+    let (reader, writer) = std::io::pipe().expect("pipe");
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_irispath"))
+        .args(["calib", "show"])
+        .stdout(writer)
+        .output()
+        .expect("irispath runs");
+    let err = stderr(&out);
+    assert!(!err.contains("panicked"), "{err}");
+    // Killed by SIGPIPE (13 on Linux and the BSDs), as `cat` or `grep` would be.
+    assert_eq!(out.status.signal(), Some(13), "{:?} {err}", out.status);
+}
