@@ -3,28 +3,15 @@
 
 use irispath_calib::formats::convert::read;
 use irispath_calib::{reference, Format};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
+use std::process::Command;
 
-fn irispath(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_irispath"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs")
-}
+mod common;
 
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use common::{irispath_in as irispath, text};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli-calib")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch");
-    d
+    common::scratch_in("cli-calib", name)
 }
 
 #[test]
@@ -115,19 +102,6 @@ fn convert_to_every_format_and_back() {
     assert!(dir.join("kitti/calib_imu_to_velo.txt").is_file());
 }
 
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("IRISPATH_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/peers/venv/bin/python");
-    assert!(
-        p.is_file(),
-        "peer Python not found at {}: set IRISPATH_PYTHON",
-        p.display()
-    );
-    p
-}
-
 /// pykitti's own loader (`raw._load_calib`, what `pykitti.raw` runs) reads the files we
 /// write: cam00's K, T_cam0_velo and T_velo_imu are the reference's.
 #[test]
@@ -152,7 +126,7 @@ fn pykitti_reads_the_kitti_files() {
         d._load_calib()\n\
         c = d.calib\n\
         print(json.dumps({'K_cam0': c.K_cam0.tolist(), 'T_cam0_velo': c.T_cam0_velo.tolist(), 'T_velo_imu': c.T_velo_imu.tolist()}))\n";
-    let out = Command::new(python())
+    let out = Command::new(common::python())
         .args(["-c", script])
         .arg(dir.join("kitti"))
         .output()

@@ -2,27 +2,13 @@
 //! calibration, and the refusals (bad pairs and segments, a moving rig, missing topics).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn irispath(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_irispath"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs")
-}
+mod common;
 
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use common::{irispath_in as irispath, text};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli-calibrate")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch");
-    d
+    common::scratch_in("cli-calibrate", name)
 }
 
 fn lab(dir: &Path) {

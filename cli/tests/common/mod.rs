@@ -1,4 +1,4 @@
-//! What the model tests share: the `irispath` binary, the peer Python, and a tiny synthetic
+//! What the CLI tests share: the `irispath` binary, the peer Python, and a tiny synthetic
 //! data folder (`pairs/` and `labels.parquet`) made by the commands a user runs.
 
 #![allow(dead_code)]
@@ -14,6 +14,31 @@ pub fn irispath(args: &[&std::ffi::OsStr]) -> Output {
         .args(args)
         .output()
         .expect("runs")
+}
+
+/// Runs `irispath` in `dir` with the machine's threads (for commands whose bytes do not
+/// depend on them).
+pub fn irispath_in(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_irispath"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("runs")
+}
+
+/// Output bytes as text, invalid UTF-8 replaced.
+pub fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// An empty folder `group/name` under the tests' temporary folder.
+pub fn scratch_in(group: &str, name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(group)
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch");
+    d
 }
 
 /// Runs `irispath` and fails the test with its stderr unless it succeeds; returns stdout.
