@@ -6,7 +6,8 @@ use crate::still::{find_still, Segment};
 use crate::CalibrateError;
 use irispath_converters::encode::{cloud_points, decode_compressed, decode_image, CloudSource};
 use irispath_converters::Run;
-use irispath_ingest::codec::decode;
+use irispath_ingest::codec::{decode, Value};
+use irispath_ingest::msgdef::Schema;
 use irispath_ingest::role::SensorRole;
 use irispath_ingest::views::{
     message_header, CompressedImageView, ImageView, LivoxCustomView, MessageView, PointCloud2View,
@@ -52,11 +53,27 @@ pub fn role_connections(
     Ok((rt.topic.clone(), rt.connections.clone()))
 }
 
-/// Visits the decoded camera frames of a role (stamp, grey image) until `visit` returns false.
-fn each_frame(
+/// One decoded message of a role, with what its errors name.
+struct Decoded<'m> {
+    topic: &'m str,
+    place: String,
+    schema: &'m Schema,
+    value: Value<'m>,
+    /// Header stamp (the log time where the message has no header), ns.
+    stamp: u64,
+}
+
+impl Decoded<'_> {
+    fn err(&self, message: impl Into<String>) -> CalibrateError {
+        message_err(self.topic, &self.place, message)
+    }
+}
+
+/// Decodes the messages of a role in order until `visit` returns false.
+fn each_message(
     run: &Run,
     role: SensorRole,
-    mut visit: impl FnMut(u64, Gray) -> bool,
+    mut visit: impl FnMut(Decoded<'_>) -> Result<bool, CalibrateError>,
 ) -> Result<(), CalibrateError> {
     let (topic, conns) = role_connections(run, role)?;
     for m in run.recording.messages(Some(&conns)) {
@@ -72,34 +89,50 @@ fn each_frame(
         let stamp = message_header(schema, &value)
             .map(|h| h.stamp_ns.max(0) as u64)
             .unwrap_or(m.log_time_ns);
-        let img = match schema.root_name().short() {
-            "Image" => {
-                let v = ImageView::from_value(schema, &value)
-                    .map_err(|e| message_err(&topic, &place, e.to_string()))?;
-                decode_image(&v).map_err(|e| message_err(&topic, &place, e.to_string()))?
-            }
-            "CompressedImage" => {
-                let v = CompressedImageView::from_value(schema, &value)
-                    .map_err(|e| message_err(&topic, &place, e.to_string()))?;
-                decode_compressed(&v).map_err(|e| message_err(&topic, &place, e.to_string()))?
-            }
-            other => {
-                return Err(message_err(
-                    &topic,
-                    &place,
-                    format!("a sensor_msgs/Image or CompressedImage, found {other}"),
-                ))
-            }
+        let decoded = Decoded {
+            topic: &topic,
+            place,
+            schema,
+            value,
+            stamp,
         };
-        if !visit(stamp, Gray::from_decoded(&img)) {
+        if !visit(decoded)? {
             break;
         }
     }
     Ok(())
 }
 
+/// Visits the decoded camera frames of a role (stamp, grey image) until `visit` returns false.
+fn each_frame(
+    run: &Run,
+    role: SensorRole,
+    mut visit: impl FnMut(u64, Gray) -> bool,
+) -> Result<(), CalibrateError> {
+    each_message(run, role, |m| {
+        let img = match m.schema.root_name().short() {
+            "Image" => {
+                let v =
+                    ImageView::from_value(m.schema, &m.value).map_err(|e| m.err(e.to_string()))?;
+                decode_image(&v).map_err(|e| m.err(e.to_string()))?
+            }
+            "CompressedImage" => {
+                let v = CompressedImageView::from_value(m.schema, &m.value)
+                    .map_err(|e| m.err(e.to_string()))?;
+                decode_compressed(&v).map_err(|e| m.err(e.to_string()))?
+            }
+            other => {
+                return Err(m.err(format!(
+                    "a sensor_msgs/Image or CompressedImage, found {other}"
+                )))
+            }
+        };
+        Ok(visit(m.stamp, Gray::from_decoded(&img)))
+    })
+}
+
 /// The still segment of the run from the frames of `role`: the one asked for, or the
-/// longest stretch over which consecutive frames differ by no more than noise.
+/// longest stretch whose frames differ from its first by no more than noise.
 pub fn still_segment(
     run: &Run,
     role: SensorRole,
@@ -170,48 +203,29 @@ pub fn accumulate_scans(
     role: SensorRole,
     segment: &Segment,
 ) -> Result<(Vec<LidarPoint>, usize), CalibrateError> {
-    let (topic, conns) = role_connections(run, role)?;
     let mut points = Vec::new();
     let mut scans = 0usize;
-    for m in run.recording.messages(Some(&conns)) {
-        let m = m.map_err(|e| message_err(&topic, "", e.to_string()))?;
-        let place = m.place.to_string();
-        let schema = m
-            .connection
-            .schema
-            .as_ref()
-            .map_err(|e| message_err(&topic, &place, e.clone()))?;
-        let value = decode(schema, &m.data, m.connection.info.encoding)
-            .map_err(|e| message_err(&topic, &place, e.to_string()))?;
-        let stamp = message_header(schema, &value)
-            .map(|h| h.stamp_ns.max(0) as u64)
-            .unwrap_or(m.log_time_ns);
-        if stamp > segment.end_ns {
-            break;
+    each_message(run, role, |m| {
+        if m.stamp > segment.end_ns {
+            return Ok(false);
         }
-        if stamp < segment.start_ns {
-            continue;
+        if m.stamp < segment.start_ns {
+            return Ok(true);
         }
-        let cloud = match schema.root_name().short() {
+        let cloud = match m.schema.root_name().short() {
             "CustomMsg" => {
-                let v = LivoxCustomView::from_value(schema, &value)
-                    .map_err(|e| message_err(&topic, &place, e.to_string()))?;
+                let v = LivoxCustomView::from_value(m.schema, &m.value)
+                    .map_err(|e| m.err(e.to_string()))?;
                 cloud_points(CloudSource::Livox(&v))
             }
             "PointCloud2" => {
-                let v = PointCloud2View::from_value(schema, &value)
-                    .map_err(|e| message_err(&topic, &place, e.to_string()))?;
+                let v = PointCloud2View::from_value(m.schema, &m.value)
+                    .map_err(|e| m.err(e.to_string()))?;
                 cloud_points(CloudSource::PointCloud2(&v))
             }
-            other => {
-                return Err(message_err(
-                    &topic,
-                    &place,
-                    format!("a PointCloud2 or livox CustomMsg, found {other}"),
-                ))
-            }
+            other => return Err(m.err(format!("a PointCloud2 or livox CustomMsg, found {other}"))),
         }
-        .map_err(|e| message_err(&topic, &place, e.to_string()))?;
+        .map_err(|e| m.err(e.to_string()))?;
         scans += 1;
         for c in cloud {
             if points.len() >= MAX_POINTS {
@@ -225,6 +239,7 @@ pub fn accumulate_scans(
                 });
             }
         }
-    }
+        Ok(true)
+    })?;
     Ok((points, scans))
 }
