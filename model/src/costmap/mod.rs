@@ -10,7 +10,7 @@ pub mod table;
 pub mod viridis;
 
 use crate::checkpoint::{write_atomic, Loaded};
-use crate::dataset::images::{read_ir, read_rgba};
+use crate::dataset::images::{read_ir, read_pair};
 use crate::dataset::patch::{ir_patch, rgb_patch};
 use crate::dataset::tables::{read_pairs, PairEntry};
 use crate::error::{ModelError, Result};
@@ -110,22 +110,11 @@ pub fn grid_patches(
     stride: usize,
     speed_mps: f32,
 ) -> Result<(usize, usize, Vec<Sample>, Vec<bool>)> {
-    let ir_path = pairs_dir.join(&pair.ir_path);
-    let ir = read_ir(&ir_path)?;
-    let rgb = read_rgba(&pairs_dir.join(&pair.rgb_path))?;
-    if (rgb.width, rgb.height) != (ir.width, ir.height) {
-        return Err(ModelError::Format {
-            path: pairs_dir.join(&pair.rgb_path),
-            what: format!(
-                "a warped RGB of the IR's {}x{}, found {}x{}",
-                ir.width, ir.height, rgb.width, rgb.height
-            ),
-        });
-    }
+    let (ir, rgb) = read_pair(pairs_dir, &pair.ir_path, &pair.rgb_path)?;
     let (rows, cols) = grid::grid_shape(ir.width, ir.height, patch_px, stride);
     if rows == 0 {
         return Err(ModelError::Format {
-            path: ir_path,
+            path: pairs_dir.join(&pair.ir_path),
             what: format!(
                 "an image of at least {patch_px}x{patch_px} pixels (the patch), found {}x{}",
                 ir.width, ir.height

@@ -93,3 +93,24 @@ pub fn read_rgba(path: &Path) -> Result<RgbaImage> {
         rgba: buf,
     })
 }
+
+/// The IR frame and the warped RGB of one pair (paths relative to the pairs folder), which
+/// must be of one size.
+pub fn read_pair(
+    pairs_dir: &Path,
+    ir_path: impl AsRef<Path>,
+    rgb_path: impl AsRef<Path>,
+) -> Result<(IrImage, RgbaImage)> {
+    let ir = read_ir(&pairs_dir.join(&ir_path))?;
+    let rgb = read_rgba(&pairs_dir.join(&rgb_path))?;
+    if (rgb.width, rgb.height) != (ir.width, ir.height) {
+        return Err(ModelError::Format {
+            path: pairs_dir.join(rgb_path),
+            what: format!(
+                "a warped RGB of the IR's {}x{}, found {}x{}",
+                ir.width, ir.height, rgb.width, rgb.height
+            ),
+        });
+    }
+    Ok((ir, rgb))
+}

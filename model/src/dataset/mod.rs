@@ -74,17 +74,7 @@ pub fn load_folder(dir: &Path, patch_px: usize, report: &mut LoadReport) -> Resu
     let cut: Vec<Option<Labelled>> = paired
         .par_iter()
         .map(|(l, p)| -> Result<Option<Labelled>> {
-            let ir = images::read_ir(&pairs_dir.join(&p.ir_path))?;
-            let rgb = images::read_rgba(&pairs_dir.join(&p.rgb_path))?;
-            if (rgb.width, rgb.height) != (ir.width, ir.height) {
-                return Err(ModelError::Format {
-                    path: pairs_dir.join(&p.rgb_path),
-                    what: format!(
-                        "a warped RGB of the IR's {}x{}, found {}x{}",
-                        ir.width, ir.height, rgb.width, rgb.height
-                    ),
-                });
-            }
+            let (ir, rgb) = images::read_pair(&pairs_dir, &p.ir_path, &p.rgb_path)?;
             let Some((x0, y0)) =
                 patch::centred_window(l.patch_u, l.patch_v, patch_px, ir.width, ir.height)
             else {
