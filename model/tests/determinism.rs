@@ -4,7 +4,7 @@
 use irispath_model::checkpoint::{load, save, CONFIG_FILE, WEIGHTS_FILE};
 use irispath_model::sample::{batch, Sample};
 use irispath_model::train::{train, Silent};
-use irispath_model::{ArchOptions, TrainOptions, Variant};
+use irispath_model::{ArchOptions, FusionNet, TrainOptions, Variant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -109,23 +109,17 @@ fn the_weights_file_has_sorted_torchvision_keys_and_loads_back_into_the_same_mod
     let data = samples(4, 32);
     let refs: Vec<&Sample> = data.iter().collect();
     let b = batch(&refs, &loaded.net.config.normalisation, 32).unwrap();
-    let y1 = loaded
-        .net
-        .forward(&b.rgb, &b.ir, &b.speed)
-        .unwrap()
-        .flatten_all()
-        .unwrap()
-        .to_vec1::<f32>()
-        .unwrap();
+    let infer = |net: &FusionNet| {
+        net.forward(&b.rgb, &b.ir, &b.speed)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap()
+    };
+    let y1 = infer(&loaded.net);
     let again = load(&dir).unwrap();
-    let y2 = again
-        .net
-        .forward(&b.rgb, &b.ir, &b.speed)
-        .unwrap()
-        .flatten_all()
-        .unwrap()
-        .to_vec1::<f32>()
-        .unwrap();
+    let y2 = infer(&again.net);
     assert_eq!(y1, y2);
     assert!(y1.iter().all(|v| v.is_finite()));
     assert_eq!(
