@@ -183,3 +183,53 @@ fn train_names_the_missing_table() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("pairs.parquet"), "{err}");
 }
+
+#[test]
+fn a_narrow_encoder_has_the_resnet18_keys_at_its_width_and_refuses_torchvision_weights() {
+    let d = data();
+    let out = d.dir.path().join("model-narrow");
+    let args = |extra: &[&str]| -> Vec<std::ffi::OsString> {
+        let mut v: Vec<std::ffi::OsString> = vec![
+            "train".into(),
+            d.dir.path().join("data").into(),
+            "-o".into(),
+            out.clone().into(),
+            "--patch-px".into(),
+            "32".into(),
+            "--epochs".into(),
+            "1".into(),
+            "--encoder-width".into(),
+            "8".into(),
+        ];
+        v.extend(extra.iter().map(std::ffi::OsString::from));
+        v
+    };
+    let plain = args(&[]);
+    ok(&refs(&plain));
+    let weights = std::fs::read(out.join("model.safetensors")).expect("weights");
+    let n = u64::from_le_bytes(weights[..8].try_into().expect("8 bytes")) as usize;
+    let header: Value = serde_json::from_slice(&weights[8..8 + n]).expect("header");
+    assert_eq!(
+        header["rgb.conv1.weight"]["shape"],
+        serde_json::json!([8, 3, 7, 7])
+    );
+    assert_eq!(
+        header["ir.layer4.1.conv2.weight"]["shape"],
+        serde_json::json!([64, 64, 3, 3])
+    );
+    assert_eq!(header["rgb_mlp.0.weight"]["shape"][1], 64, "8 w features");
+    assert_eq!(json(&out.join("config.json"))["encoder_width"], 8);
+    assert_eq!(json(&out.join("training.json"))["encoder_width"], 8);
+    let init = args(&["--init", "resnet18.safetensors"]);
+    let o = irispath(&refs(&init));
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--init") && err.contains("width of 8"),
+        "{err}"
+    );
+}
+
+fn refs(v: &[std::ffi::OsString]) -> Vec<&std::ffi::OsStr> {
+    v.iter().map(|s| s.as_os_str()).collect()
+}

@@ -78,6 +78,10 @@ pub struct ModelConfig {
     pub patch_px: usize,
     pub rgb_channels: usize,
     pub ir_channels: usize,
+    /// Channels of each encoder's stem (64: the published ResNet-18; its stages have 1, 2, 4
+    /// and 8 times as many). Models written before the option have 64.
+    #[serde(default = "resnet18_width")]
+    pub encoder_width: usize,
     /// Whether the speed goes through Fourier features (else the scaled speed itself).
     pub fourier: bool,
     pub fourier_m: usize,
@@ -100,10 +104,16 @@ pub struct ModelConfig {
 pub struct ArchOptions {
     pub variant: Variant,
     pub patch_px: usize,
+    /// Channels of each encoder's stem (64: ResNet-18 as published).
+    pub encoder_width: usize,
     pub fourier: bool,
     pub fourier_m: usize,
     pub fourier_sigma: f64,
     pub seed: u64,
+}
+
+fn resnet18_width() -> usize {
+    crate::resnet::RESNET18_WIDTH
 }
 
 impl Default for ArchOptions {
@@ -111,6 +121,7 @@ impl Default for ArchOptions {
         ArchOptions {
             variant: Variant::Fusion,
             patch_px: 64,
+            encoder_width: crate::resnet::RESNET18_WIDTH,
             fourier: true,
             fourier_m: 16,
             fourier_sigma: 10.0,
@@ -121,6 +132,10 @@ impl Default for ArchOptions {
 
 /// The smallest patch ResNet-18 takes (five halvings leave one pixel).
 pub const MIN_PATCH_PX: usize = 32;
+/// The narrowest encoder stem, channels.
+pub const MIN_ENCODER_WIDTH: usize = 4;
+/// The widest encoder stem, channels.
+pub const MAX_ENCODER_WIDTH: usize = 256;
 
 impl ModelConfig {
     /// A new model's configuration (the Fourier matrix drawn from the seed).
@@ -129,6 +144,12 @@ impl ModelConfig {
             return Err(ModelError::Options(format!(
                 "patch of {} px: at least {MIN_PATCH_PX} px expected",
                 o.patch_px
+            )));
+        }
+        if !(MIN_ENCODER_WIDTH..=MAX_ENCODER_WIDTH).contains(&o.encoder_width) {
+            return Err(ModelError::Options(format!(
+                "an encoder width of {}: {MIN_ENCODER_WIDTH} to {MAX_ENCODER_WIDTH} channels expected",
+                o.encoder_width
             )));
         }
         if o.fourier && o.fourier_m == 0 {
@@ -149,6 +170,7 @@ impl ModelConfig {
             patch_px: o.patch_px,
             rgb_channels: 3,
             ir_channels: 1,
+            encoder_width: o.encoder_width,
             fourier: o.fourier,
             fourier_m: if o.fourier { o.fourier_m } else { 0 },
             fourier_sigma: o.fourier_sigma,

@@ -34,6 +34,7 @@ pub struct FitReport {
     pub variant: String,
     pub seed: u64,
     pub patch_px: usize,
+    pub encoder_width: usize,
     pub fourier: bool,
     pub epochs_asked: usize,
     pub batch: usize,
@@ -94,6 +95,13 @@ pub fn fit(
             o.arch.patch_px
         )));
     }
+    if o.init.is_some() && o.arch.encoder_width != crate::resnet::RESNET18_WIDTH {
+        return Err(ModelError::Options(format!(
+            "--init loads ResNet-18 weights, whose stem has {} channels: an encoder width of {} cannot take them",
+            crate::resnet::RESNET18_WIDTH,
+            o.arch.encoder_width
+        )));
+    }
     let init = o
         .init
         .as_ref()
@@ -118,6 +126,7 @@ pub fn fit(
         variant: o.arch.variant.name().into(),
         seed: o.arch.seed,
         patch_px: o.arch.patch_px,
+        encoder_width: o.arch.encoder_width,
         fourier: o.arch.fourier,
         epochs_asked: o.train.epochs,
         batch: o.train.batch,

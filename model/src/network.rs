@@ -5,7 +5,7 @@ use crate::config::ModelConfig;
 use crate::error::Result;
 use crate::mlp::Mlp;
 use crate::params::Params;
-use crate::resnet::{ResNet18, FEATURES};
+use crate::resnet::{features, ResNet18};
 use candle_core::{Device, Tensor};
 
 struct Branch {
@@ -16,9 +16,13 @@ struct Branch {
 }
 
 impl Branch {
-    fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
+    fn features(&self, x: &Tensor, train: bool) -> Result<Tensor> {
         let x = x.broadcast_sub(&self.mean)?.broadcast_div(&self.std)?;
-        self.embedding.forward(&self.encoder.forward(&x, train)?)
+        self.encoder.forward(&x, train)
+    }
+
+    fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
+        self.embedding.forward(&self.features(x, train)?)
     }
 }
 
@@ -38,10 +42,10 @@ impl FusionNet {
     pub fn new(config: &ModelConfig, p: &mut Params) -> Result<FusionNet> {
         let dev = Device::Cpu;
         let n = &config.normalisation;
-        let hidden = [FEATURES, 256, config.embedding];
+        let hidden = [features(config.encoder_width), 256, config.embedding];
         let rgb = if config.variant.uses_rgb() {
             Some(Branch {
-                encoder: ResNet18::new(p, "rgb", config.rgb_channels)?,
+                encoder: ResNet18::new(p, "rgb", config.rgb_channels, config.encoder_width)?,
                 embedding: Mlp::new(p, "rgb_mlp", &hidden, true)?,
                 mean: Tensor::from_slice(&n.rgb_mean, (1, 3, 1, 1), &dev)?,
                 std: Tensor::from_slice(&n.rgb_std, (1, 3, 1, 1), &dev)?,
@@ -51,7 +55,7 @@ impl FusionNet {
         };
         let ir = if config.variant.uses_ir() {
             Some(Branch {
-                encoder: ResNet18::new(p, "ir", config.ir_channels)?,
+                encoder: ResNet18::new(p, "ir", config.ir_channels, config.encoder_width)?,
                 embedding: Mlp::new(p, "ir_mlp", &hidden, true)?,
                 mean: Tensor::from_slice(&[n.ir_mean], (1, 1, 1, 1), &dev)?,
                 std: Tensor::from_slice(&[n.ir_std], (1, 1, 1, 1), &dev)?,
@@ -130,6 +134,27 @@ impl FusionNet {
         }
         parts.push(self.speed.forward(&self.speed_features(speed)?)?);
         self.fusion.forward(&Tensor::cat(&parts, 1)?)
+    }
+
+    /// Each encoder's features [N, 8 w] (its global average pool) of patches given as to
+    /// [`FusionNet::forward`], normalised as the model does (inference: running statistics);
+    /// None for an encoder the variant lacks.
+    pub fn encoder_features(
+        &self,
+        rgb: &Tensor,
+        ir: &Tensor,
+    ) -> Result<(Option<Tensor>, Option<Tensor>)> {
+        let rgb = self
+            .rgb
+            .as_ref()
+            .map(|b| b.features(rgb, false))
+            .transpose()?;
+        let ir = self
+            .ir
+            .as_ref()
+            .map(|b| b.features(ir, false))
+            .transpose()?;
+        Ok((rgb, ir))
     }
 
     /// The cost [N, 1] (inference: running statistics).

@@ -1,5 +1,7 @@
 //! ResNet-18 (torchvision layout and key names: conv1, bn1, layer1.0.conv1, ...,
-//! layer2.0.downsample.0/1) up to the global average pool: [B, C, H, W] -> [B, 512].
+//! layer2.0.downsample.0/1) up to the global average pool: [B, C, H, W] -> [B, 8 w], w the
+//! width of the stem (64 in the published network, [`RESNET18_WIDTH`]; the stages have w, 2w,
+//! 4w and 8w channels).
 
 use crate::batchnorm::BatchNorm2d as BatchNorm;
 use crate::conv::Conv2d;
@@ -8,8 +10,13 @@ use crate::maxpool::max_pool_3_2_1;
 use crate::params::Params;
 use candle_core::{Tensor, D};
 
-/// The width of the encoder's output.
-pub const FEATURES: usize = 512;
+/// The stem's width of the published ResNet-18.
+pub const RESNET18_WIDTH: usize = 64;
+
+/// The width of the output of an encoder whose stem has `width` channels.
+pub fn features(width: usize) -> usize {
+    8 * width
+}
 
 fn batch_norm(p: &mut Params, name: &str, c: usize) -> Result<BatchNorm> {
     BatchNorm::new(p, name, c)
@@ -65,13 +72,14 @@ pub struct ResNet18 {
 }
 
 impl ResNet18 {
-    /// An encoder of `channels` input channels whose keys start with `name.`.
-    pub fn new(p: &mut Params, name: &str, channels: usize) -> Result<ResNet18> {
-        let conv1 = Conv2d::new(p, &format!("{name}.conv1"), channels, 64, 7, 2, 3)?;
-        let bn1 = batch_norm(p, &format!("{name}.bn1"), 64)?;
+    /// An encoder of `channels` input channels and a stem of `width` channels whose keys
+    /// start with `name.`.
+    pub fn new(p: &mut Params, name: &str, channels: usize, width: usize) -> Result<ResNet18> {
+        let conv1 = Conv2d::new(p, &format!("{name}.conv1"), channels, width, 7, 2, 3)?;
+        let bn1 = batch_norm(p, &format!("{name}.bn1"), width)?;
         let mut blocks = Vec::new();
-        let mut cin = 64;
-        for (layer, (cout, stride)) in [(64, 1), (128, 2), (256, 2), (512, 2)]
+        let mut cin = width;
+        for (layer, (cout, stride)) in [(width, 1), (2 * width, 2), (4 * width, 2), (8 * width, 2)]
             .into_iter()
             .enumerate()
         {
@@ -83,7 +91,7 @@ impl ResNet18 {
         Ok(ResNet18 { conv1, bn1, blocks })
     }
 
-    /// [B, C, H, W] -> [B, 512]; `train` selects batch statistics (and updates the running ones).
+    /// [B, C, H, W] -> [B, 8 w]; `train` selects batch statistics (and updates the running ones).
     pub fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
         let mut y = self.bn1.forward(&self.conv1.forward(x)?, train)?.relu()?;
         y = max_pool_3_2_1(&y)?;

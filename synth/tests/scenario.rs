@@ -812,3 +812,38 @@ fn full_size_render_timings() {
         );
     }
 }
+
+#[test]
+fn a_window_has_a_class_only_where_enough_of_its_pixels_share_one_and_none_is_sky() {
+    use irispath_synth::sensors::SKY_CLASS;
+    use irispath_synth::ClassImage;
+    // 4 x 4: left half class 1, right half class 2, the top right pixel sky.
+    let mut classes = vec![1u8, 1, 2, 2, 1, 1, 2, 2, 1, 1, 2, 2, 1, 1, 2, 2];
+    let image = ClassImage {
+        width: 4,
+        height: 4,
+        classes: classes.clone(),
+    };
+    assert_eq!(image.window_class(0, 0, 2, 1.0), Some(1));
+    assert_eq!(image.window_class(2, 2, 2, 1.0), Some(2));
+    assert_eq!(image.window_class(1, 0, 2, 1.0), None, "half and half");
+    assert_eq!(
+        image.window_class(1, 0, 2, 0.5),
+        Some(1),
+        "a tie goes to the lower class"
+    );
+    assert_eq!(image.window_class(0, 0, 4, 0.5), Some(1));
+    assert_eq!(image.window_class(0, 0, 3, 0.6), Some(1), "6 of 9");
+    assert_eq!(image.window_class(0, 0, 3, 0.7), None);
+    assert_eq!(image.window_class(2, 2, 3, 0.1), None, "past the edge");
+    assert_eq!(image.window_class(u32::MAX, 0, 2, 0.1), None);
+    assert_eq!(image.window_class(0, 0, 0, 0.1), None);
+    classes[3] = SKY_CLASS;
+    let image = ClassImage {
+        width: 4,
+        height: 4,
+        classes,
+    };
+    assert_eq!(image.window_class(2, 0, 2, 0.5), None, "a sky pixel");
+    assert_eq!(image.window_class(2, 1, 2, 1.0), Some(2));
+}

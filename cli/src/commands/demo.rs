@@ -1,8 +1,10 @@
 //! `irispath demo`: synthesises a run and pushes it through every stage that exists: ingest
 //! (every recording format, fully verified), the run stages (check, sync, odometry), then the
 //! conversion to KITTI raw, KITTI odometry and nuScenes, each checked by its validator, then
-//! the RGB-IR pairs and the pseudo-labels with a summary per terrain, then the run as a
-//! BagIt + Croissant release with its archive, validated as a folder and as the archive.
+//! the RGB-IR pairs and the pseudo-labels with a summary per terrain, a small fusion model
+//! trained on them with its costmaps (mean cost per terrain next to the labels') and its ONNX
+//! export, then the run as a BagIt + Croissant release with its archive, validated as a folder
+//! and as the archive.
 
 use crate::commands::synth::{parse_size, synthesise};
 use crate::exit;
@@ -179,8 +181,16 @@ fn convert_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
     Ok(ok)
 }
 
-/// RGB-IR pairs and pseudo-labels, with the mean cost per true terrain class of the run.
-fn labels_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
+/// Windows (or patches) and their summed cost per true terrain class.
+type ClassCosts = std::collections::BTreeMap<u8, (usize, f64)>;
+
+/// RGB-IR pairs and pseudo-labels, with the mean cost per true terrain class of the run; gives
+/// the labels' windows and cost per class of the windows that stay on one class, and the
+/// run's synthetic truth.
+fn labels_stage(
+    manifest: &Path,
+    out: &Path,
+) -> anyhow::Result<(bool, ClassCosts, irispath_synth::Scenario)> {
     use irispath_converters::convert::Silent;
     use irispath_converters::labels::{write_labels, LabelOptions};
     use irispath_converters::pairs::{
@@ -262,7 +272,159 @@ fn labels_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
             ),
         }
     }
-    Ok(pairs.pairs > 0 && summary.rows > 0)
+    let one_class = per
+        .into_iter()
+        .filter_map(|(c, v)| c.map(|c| (c, v)))
+        .collect();
+    Ok((pairs.pairs > 0 && summary.rows > 0, one_class, scenario))
+}
+
+/// Patch side, stride and encoder width of the demo's model: a narrow ResNet-18 that trains in
+/// seconds (the paper's network is `irispath train` with its defaults).
+const DEMO_PATCH_PX: usize = 32;
+const DEMO_STRIDE: usize = 16;
+const DEMO_ENCODER_WIDTH: usize = 16;
+const DEMO_EPOCHS: usize = 6;
+/// Share of a patch's pixels on one terrain class for the patch to count for that class.
+const DEMO_PURITY: f64 = 0.9;
+
+/// The fusion model trained on the pairs and labels in `out`, its costmaps, the mean costmap
+/// cost per true terrain class (patches that lie on one class, by the synthetic truth) next
+/// to the labels', and the ONNX export.
+fn model_stage(
+    out: &Path,
+    labels: &ClassCosts,
+    scenario: &irispath_synth::Scenario,
+) -> anyhow::Result<bool> {
+    use irispath_model::costmap::{write_costmaps, CostmapOptions};
+    use irispath_model::dataset::split::SplitOptions;
+    use irispath_model::fit::{fit, FitOptions};
+    use irispath_model::{ArchOptions, TrainOptions, Variant};
+    println!(
+        "== model (fusion, encoder width {DEMO_ENCODER_WIDTH}, {DEMO_PATCH_PX} px patches, {DEMO_EPOCHS} epochs)"
+    );
+    // A data folder is pairs/ and labels.parquet side by side.
+    let table = out.join("labels.parquet");
+    std::fs::copy(out.join("labels/labels.parquet"), &table)
+        .with_context(|| format!("writing {}", table.display()))?;
+    let model = out.join("model");
+    let opts = FitOptions {
+        arch: ArchOptions {
+            variant: Variant::Fusion,
+            patch_px: DEMO_PATCH_PX,
+            encoder_width: DEMO_ENCODER_WIDTH,
+            fourier_m: 8,
+            ..ArchOptions::default()
+        },
+        train: TrainOptions {
+            epochs: DEMO_EPOCHS,
+            lr: 2e-3,
+            patience: DEMO_EPOCHS,
+            ..TrainOptions::default()
+        },
+        split: SplitOptions::default(),
+        init: None,
+    };
+    let report = fit(
+        &[out.to_path_buf()],
+        &model,
+        &opts,
+        &irispath_model::train::Silent,
+    )?;
+    let best = report
+        .epochs
+        .get(report.best_epoch.saturating_sub(1))
+        .and_then(|e| e.val_loss);
+    println!(
+        "{}: {} training and {} validation samples, {} epochs in {:.1} s ({:.1} samples/s), best epoch {} (validation loss {})",
+        model.display(),
+        report.train_samples,
+        report.val_samples,
+        report.epochs.len(),
+        report.seconds,
+        report.samples_per_second,
+        report.best_epoch,
+        best.map_or("-".into(), |v| format!("{v:.4}"))
+    );
+    let loaded = irispath_model::checkpoint::load(&model)?;
+    let costmaps = out.join("costmaps");
+    let summary = write_costmaps(
+        out,
+        &costmaps,
+        &loaded,
+        &CostmapOptions {
+            stride: DEMO_STRIDE,
+            ..CostmapOptions::default()
+        },
+        &irispath_model::costmap::Quiet,
+    )?;
+    println!(
+        "{}: {} costmaps of {} pairs, {} patches ({} without a cost: too little warped RGB)",
+        summary.table.display(),
+        summary.costmaps,
+        summary.pairs,
+        summary.patches,
+        summary.nan_patches
+    );
+    let per = costmap_class_costs(&costmaps, scenario)?;
+    println!(
+        "  terrain (true class)   label windows   label cost   costmap patches   costmap cost"
+    );
+    for (c, class) in scenario.world().classes().iter().enumerate() {
+        let c = c as u8;
+        let mean = |v: Option<&(usize, f64)>| match v {
+            Some((n, s)) if *n > 0 => (*n, format!("{:.4}", s / *n as f64)),
+            _ => (0, "-".into()),
+        };
+        let (ln, lc) = mean(labels.get(&c));
+        let (pn, pc) = mean(per.get(&c));
+        println!("  {:20} {ln:>15} {lc:>12} {pn:>17} {pc:>14}", class.name);
+    }
+    let onnx = out.join("model.onnx");
+    let bytes = irispath_model::onnx::export_folder(&model, &onnx)?;
+    println!("{}: the model as ONNX, {bytes} bytes", onnx.display());
+    Ok(summary.costmaps > 0 && report.train_samples > 0 && !per.is_empty())
+}
+
+/// Patches and summed cost per true terrain class over every costmap in `dir` (the .npy files
+/// `costmap` wrote, read back), counting the patches that lie on one class.
+fn costmap_class_costs(
+    dir: &Path,
+    scenario: &irispath_synth::Scenario,
+) -> anyhow::Result<ClassCosts> {
+    let mut per = ClassCosts::new();
+    let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
+    let mut stamps: Vec<u64> = entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            name.strip_suffix(".npy")?.parse().ok()
+        })
+        .collect();
+    stamps.sort_unstable();
+    for stamp in stamps {
+        let (shape, costs) =
+            irispath_model::costmap::npy::read_f32(&dir.join(format!("{stamp}.npy")))?;
+        let (Some(classes), &[rows, cols]) = (
+            scenario.class_image(irispath_synth::SensorId::Ir, stamp),
+            shape.as_slice(),
+        ) else {
+            continue;
+        };
+        for r in 0..rows {
+            for c in 0..cols {
+                let cost = costs[r * cols + c];
+                let (u, v) = ((c * DEMO_STRIDE) as u32, (r * DEMO_STRIDE) as u32);
+                let class = classes.window_class(u, v, DEMO_PATCH_PX as u32, DEMO_PURITY);
+                if let (true, Some(class)) = (cost.is_finite(), class) {
+                    let e = per.entry(class).or_default();
+                    e.0 += 1;
+                    e.1 += f64::from(cost);
+                }
+            }
+        }
+    }
+    Ok(per)
 }
 
 /// The run built into a release (BagIt bag, Croissant card, pax archive) and that release
@@ -359,9 +521,10 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
     let (manifest, ingest_failed) = ingest_stage(&a)?;
     let run_ok = run_stage(&manifest)?;
     let convert_ok = convert_stage(&manifest, &a.out.join("datasets"))?;
-    let labels_ok = labels_stage(&manifest, &a.out)?;
+    let (labels_ok, label_costs, scenario) = labels_stage(&manifest, &a.out)?;
+    let model_ok = model_stage(&a.out, &label_costs, &scenario)?;
     let release_ok = release_stage(&manifest, &a.out.join("release"))?;
-    let ok = !ingest_failed && run_ok && convert_ok && labels_ok && release_ok;
+    let ok = !ingest_failed && run_ok && convert_ok && labels_ok && model_ok && release_ok;
     Ok(if ok {
         exit::SUCCESS
     } else {

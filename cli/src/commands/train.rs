@@ -57,6 +57,10 @@ pub struct Args {
     /// Side of the square patches, IR pixels (cropped around the footprint, not resized).
     #[arg(long, default_value_t = 64)]
     pub patch_px: usize,
+    /// Channels of each encoder's stem: 64 is ResNet-18 as published; fewer give a narrower
+    /// network of the same depth (its stages have 1, 2, 4 and 8 times as many), for quick runs.
+    #[arg(long, default_value_t = 64)]
+    pub encoder_width: usize,
     /// Number of Fourier frequencies m.
     #[arg(long, default_value_t = 16)]
     pub fourier_m: usize,
@@ -111,6 +115,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
         arch: ArchOptions {
             variant: a.variant.variant(),
             patch_px: a.patch_px,
+            encoder_width: a.encoder_width,
             fourier: !a.no_fourier,
             fourier_m: a.fourier_m,
             fourier_sigma: a.fourier_sigma,

@@ -261,4 +261,30 @@ impl ClassImage {
             .get(v as usize * self.width as usize + u as usize)
             .copied()
     }
+
+    /// The terrain class a `side` x `side` window with top-left pixel (u0, v0) lies on: the
+    /// class of at least `purity` (0..1] of its pixels, none of them sky; `None` for a window
+    /// over a boundary, the horizon, or the image's edge.
+    pub fn window_class(&self, u0: u32, v0: u32, side: u32, purity: f64) -> Option<u8> {
+        if side == 0 || u0.checked_add(side)? > self.width || v0.checked_add(side)? > self.height {
+            return None;
+        }
+        let mut counts = [0usize; 256];
+        for v in v0..v0 + side {
+            let row = v as usize * self.width as usize;
+            for u in u0..u0 + side {
+                let c = *self.classes.get(row + u as usize)?;
+                if c == SKY_CLASS {
+                    return None;
+                }
+                counts[usize::from(c)] += 1;
+            }
+        }
+        let (class, n) = counts
+            .iter()
+            .enumerate()
+            .max_by_key(|(c, n)| (**n, std::cmp::Reverse(*c)))?;
+        let all = (side as usize * side as usize) as f64;
+        (*n as f64 >= purity * all).then_some(class as u8)
+    }
 }
