@@ -154,29 +154,6 @@ fn model(variant: Variant) -> PathBuf {
     out
 }
 
-/// A float32 .npy as written by numpy.save: (shape, values).
-fn read_npy(path: &Path) -> (Vec<usize>, Vec<f32>) {
-    let bytes = std::fs::read(path).expect("npy");
-    assert_eq!(&bytes[..6], b"\x93NUMPY", "{}", path.display());
-    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + len]).expect("header");
-    assert!(header.contains("'descr': '<f4'") && header.contains("'fortran_order': False"));
-    let shape: Vec<usize> = header
-        .split("'shape': (")
-        .nth(1)
-        .and_then(|s| s.split(')').next())
-        .expect("shape")
-        .split(',')
-        .filter(|s| !s.trim().is_empty())
-        .map(|s| s.trim().parse().expect("dimension"))
-        .collect();
-    let values = bytes[10 + len..]
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
-    (shape, values)
-}
-
 /// Mean costmap value per true terrain class (id -> (patches, mean)) over the patches of every
 /// costmap of `condition` that lie on one class.
 fn class_means(
@@ -217,7 +194,7 @@ fn class_means(
         else {
             continue;
         };
-        let (shape, costs) = read_npy(&path);
+        let (shape, costs) = irispath_model::costmap::npy::read_f32(&path).expect("npy");
         let classes = condition
             .scenario
             .class_image(SensorId::Ir, stamp)

@@ -1,4 +1,4 @@
-//! NumPy `.npy` files (format 1.0) of little-endian float32 arrays.
+//! NumPy `.npy` files of little-endian float32 arrays (written as format 1.0).
 
 use crate::error::{ModelError, Result};
 use std::path::Path;
@@ -29,7 +29,7 @@ pub fn npy_f32(shape: &[usize], values: &[f32]) -> Vec<u8> {
     out
 }
 
-/// A C-order little-endian float32 array (format 1.0 or 2.0): its shape and values.
+/// A C-order little-endian float32 array (format 1.0, 2.0 or 3.0): its shape and values.
 pub fn read_f32(path: &Path) -> Result<(Vec<usize>, Vec<f32>)> {
     let bytes = std::fs::read(path).map_err(|e| ModelError::io(path, e))?;
     let bad = |what: String| ModelError::Format {
