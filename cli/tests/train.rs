@@ -233,3 +233,74 @@ fn a_narrow_encoder_has_the_resnet18_keys_at_its_width_and_refuses_torchvision_w
 fn refs(v: &[std::ffi::OsString]) -> Vec<&std::ffi::OsStr> {
     v.iter().map(|s| s.as_os_str()).collect()
 }
+
+/// A release of the data folder's run holding `layouts`, built by `release build`: its bag.
+fn release_of_the_run(name: &str, layouts: &str) -> std::path::PathBuf {
+    let d = data();
+    let toml = d.dir.path().join(format!("{name}.toml"));
+    let run = d.dir.path().join("data/run.run.toml");
+    let body = format!(
+        "runs = [{run:?}]\n\n[release]\nname = \"{name}\"\nversion = \"1.0.0\"\ndescription = \"one synthetic run\"\nlicense = \"CC-BY-4.0\"\nurl = \"https://example.org/irispath\"\ncreators = [{{ name = \"A. Maintainer\", affiliation = \"Some Lab\" }}]\ndate_published = 2026-12-17\ncitation = \"test\"\n\n[layouts]\ninclude = [{layouts}]\n\n[archive]\nsplit = \"none\"\ncompression = \"none\"\n"
+    );
+    std::fs::write(&toml, body).expect("release.toml");
+    let dist = d.dir.path().join(format!("dist-{name}"));
+    ok(&[
+        "release".as_ref(),
+        "build".as_ref(),
+        toml.as_os_str(),
+        "-o".as_ref(),
+        dist.as_os_str(),
+    ]);
+    dist.join(format!("{name}-1.0.0"))
+}
+
+#[test]
+fn train_reads_a_releases_partitioned_tables() {
+    let bag = release_of_the_run("with-labels", "\"pairs\", \"labels\"");
+    let out = data().dir.path().join("model-from-release");
+    for data_dir in [bag.clone(), bag.join("data")] {
+        ok(&[
+            "train".as_ref(),
+            data_dir.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+            "--patch-px".as_ref(),
+            "32".as_ref(),
+            "--epochs".as_ref(),
+            "1".as_ref(),
+            "--encoder-width".as_ref(),
+            "8".as_ref(),
+        ]);
+        let report = json(&out.join("training.json"));
+        let inputs: Vec<&String> = report["load"]["inputs"]
+            .as_object()
+            .expect("inputs")
+            .keys()
+            .collect();
+        assert_eq!(inputs.len(), 2, "{inputs:?}");
+        assert!(
+            inputs
+                .iter()
+                .any(|k| k.contains("data/pairs/run_id=") && k.ends_with("/part-0.parquet"))
+                && inputs
+                    .iter()
+                    .any(|k| k.contains("data/labels/run_id=") && k.ends_with("/part-0.parquet")),
+            "{inputs:?}"
+        );
+        assert!(report["load"]["samples"].as_u64().expect("samples") > 4);
+        assert_eq!(report["load"]["unpaired"], 0);
+    }
+    let pairs_only = release_of_the_run("pairs-only", "\"pairs\"");
+    let o = irispath(&[
+        "train".as_ref(),
+        pairs_only.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("data/labels/run_id=") && err.contains("the labels of run"),
+        "{err}"
+    );
+}

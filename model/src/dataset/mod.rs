@@ -5,6 +5,7 @@
 
 pub mod images;
 pub mod patch;
+pub mod sources;
 pub mod split;
 pub mod tables;
 
@@ -18,11 +19,6 @@ use std::path::{Path, PathBuf};
 
 /// The calibration `pairs` writes beside its table.
 pub const CALIBRATION_FILE: &str = "calibration.json";
-
-/// The pairs folder and the labels table of a data folder.
-pub fn data_paths(dir: &Path) -> (PathBuf, PathBuf) {
-    (dir.join("pairs"), dir.join("labels.parquet"))
-}
 
 /// A sample with what the split needs.
 pub struct Labelled {
@@ -54,17 +50,29 @@ fn hash_file(path: &Path, report: &mut LoadReport) -> Result<()> {
     Ok(())
 }
 
-/// The samples of one data folder.
+/// The samples of every run of one data folder (see [`sources::sources`]).
 pub fn load_folder(dir: &Path, patch_px: usize, report: &mut LoadReport) -> Result<Vec<Labelled>> {
-    let (pairs_dir, labels_path) = data_paths(dir);
-    let pairs_path = pairs_dir.join("pairs.parquet");
-    hash_file(&pairs_path, report)?;
-    hash_file(&labels_path, report)?;
-    let pairs: BTreeMap<i64, tables::PairEntry> = tables::read_pairs(&pairs_path)?
+    let mut out = Vec::new();
+    for s in sources::sources(dir)? {
+        out.extend(load_source(&s, patch_px, report)?);
+    }
+    Ok(out)
+}
+
+/// The samples of one run's tables.
+fn load_source(
+    s: &sources::DataSource,
+    patch_px: usize,
+    report: &mut LoadReport,
+) -> Result<Vec<Labelled>> {
+    let (pairs_dir, pairs_path, labels_path) = (&s.pairs_dir, &s.pairs_table, &s.labels_table);
+    hash_file(pairs_path, report)?;
+    hash_file(labels_path, report)?;
+    let pairs: BTreeMap<i64, tables::PairEntry> = tables::read_pairs(pairs_path)?
         .into_iter()
         .map(|p| (p.ir_stamp_ns, p))
         .collect();
-    let labels = tables::read_ir_labels(&labels_path)?;
+    let labels = tables::read_ir_labels(labels_path)?;
     report.ir_labels += labels.len();
     let paired: Vec<(&tables::IrLabel, &tables::PairEntry)> = labels
         .iter()
@@ -74,7 +82,7 @@ pub fn load_folder(dir: &Path, patch_px: usize, report: &mut LoadReport) -> Resu
     let cut: Vec<Option<Labelled>> = paired
         .par_iter()
         .map(|(l, p)| -> Result<Option<Labelled>> {
-            let (ir, rgb) = images::read_pair(&pairs_dir, &p.ir_path, &p.rgb_path)?;
+            let (ir, rgb) = images::read_pair(pairs_dir, &p.ir_path, &p.rgb_path)?;
             let Some((x0, y0)) =
                 patch::centred_window(l.patch_u, l.patch_v, patch_px, ir.width, ir.height)
             else {
