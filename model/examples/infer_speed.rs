@@ -1,0 +1,59 @@
+//! Inference speed of the model on random patches (the eval-mode forward `costmap` runs):
+//!   RAYON_NUM_THREADS=2 cargo run --release -p irispath-model --example infer_speed -- [BATCH] [PATCH_PX] [BATCHES] [VARIANT]
+//! Prints seconds per batch and patches per second (the first batch, which allocates, is left out).
+
+use irispath_model::{train::build, ArchOptions, Sample, Variant};
+use rand::{Rng, SeedableRng};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let batch: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(16);
+    let px: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(64);
+    let batches: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(8);
+    let variant = match args.get(4).map(String::as_str) {
+        Some("rgb") => Variant::Rgb,
+        Some("ir") => Variant::Ir,
+        _ => Variant::Fusion,
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let samples: Vec<Sample> = (0..batch)
+        .map(|i| Sample {
+            rgb: (0..3 * px * px)
+                .map(|_| rng.random_range(0.0..255.0))
+                .collect(),
+            ir: (0..px * px)
+                .map(|_| rng.random_range(20000.0..30000.0))
+                .collect(),
+            speed_mps: rng.random_range(0.0..2.0),
+            cost: rng.random_range(0.0..1.0),
+            stamp_ns: i as i64,
+        })
+        .collect();
+    let arch = ArchOptions {
+        variant,
+        patch_px: px,
+        ..ArchOptions::default()
+    };
+    let (net, _params) = build(&arch, &samples, None)?;
+    let refs: Vec<&Sample> = samples.iter().collect();
+    let mut total = 0.0;
+    for s in 0..=batches {
+        let t0 = std::time::Instant::now();
+        let b = irispath_model::sample::batch(&refs, &net.config.normalisation, px)?;
+        let y = net.forward(&b.rgb, &b.ir, &b.speed)?;
+        let first = y.flatten_all()?.to_vec1::<f32>()?[0];
+        let dt = t0.elapsed().as_secs_f64();
+        if s > 0 {
+            total += dt;
+        }
+        println!("batch {s}: first cost {first:.4}, {dt:.3} s");
+    }
+    let per = total / batches.max(1) as f64;
+    println!(
+        "{} batch {batch}, {px} px, {} threads: {per:.3} s/batch, {:.1} patches/s",
+        variant.name(),
+        candle_core::utils::get_num_threads(),
+        batch as f64 / per
+    );
+    Ok(())
+}
