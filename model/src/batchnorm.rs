@@ -1,18 +1,22 @@
-//! BatchNorm2d as one fused operation (forward and backward each one or two passes), PyTorch's
-//! semantics: in training the batch statistics normalise (biased variance) and the running
-//! statistics move by `momentum` towards them (unbiased variance); in evaluation the running
-//! statistics normalise. candle-nn's BatchNorm builds a dozen tensor passes and their backward,
-//! which cost more than the convolutions here.
+//! BatchNorm2d on channels-last images as one fused operation (forward and backward each one or
+//! two passes), optionally with the ReLU that follows it, PyTorch's semantics: in training the
+//! batch statistics normalise (biased variance) and the running statistics move by `momentum`
+//! towards them (unbiased variance); in evaluation the running statistics normalise.
+//! candle-nn's BatchNorm builds a dozen tensor passes and their backward, which cost more than
+//! the convolutions here. Per-channel sums go over fixed blocks of rows added in order, so the
+//! bytes do not depend on the thread count.
 
 use crate::error::Result;
 use crate::params::{Init, Params};
-use candle_core::{bail, CpuStorage, CustomOp3, Layout, Shape, Tensor};
+use candle_core::{bail, CpuStorage, CustomOp3, Layout, Shape, Storage, Tensor};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 
 /// PyTorch's defaults.
 pub const EPS: f64 = 1e-5;
 const MOMENTUM: f64 = 0.1;
+/// Rows (pixels) per block of a per-channel sum.
+const BLOCK_ROWS: usize = 128;
 
 /// Per-channel statistics a training forward measured.
 type Measured = Arc<Mutex<Option<(Vec<f64>, Vec<f64>)>>>;
@@ -28,6 +32,7 @@ enum Stats {
 
 struct BatchNormOp {
     stats: Stats,
+    relu: bool,
 }
 
 fn f32s<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
@@ -40,37 +45,71 @@ fn f32s<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'
     Ok(&v[a..b])
 }
 
-/// The per-channel (mean, 1 / sqrt(var + eps)) of x [B, C, HW] and the biased variances.
-fn batch_stats(x: &[f32], b: usize, c: usize, hw: usize) -> Vec<(f64, f64, f64)> {
-    (0..c)
-        .into_par_iter()
-        .map(|ch| {
-            let n = (b * hw) as f64;
-            let mut s = 0f64;
-            for bi in 0..b {
-                s += x[(bi * c + ch) * hw..][..hw]
-                    .iter()
-                    .map(|v| *v as f64)
-                    .sum::<f64>();
+/// The float32 elements of a contiguous CPU tensor's storage.
+fn cpu_f32s<'a>(s: &'a Storage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
+    let Storage::Cpu(s) = s else {
+        bail!("batch norm: CPU {what} expected")
+    };
+    f32s(s, l, what)
+}
+
+/// Per-channel sums of the two terms `term(channel, element index, value)` over the rows of
+/// x [N, C].
+fn channel_sums(
+    x: &[f32],
+    c: usize,
+    term: impl Fn(usize, usize, f32) -> (f64, f64) + Sync,
+) -> Vec<(f64, f64)> {
+    let blocks: Vec<Vec<(f64, f64)>> = x
+        .par_chunks(BLOCK_ROWS * c)
+        .enumerate()
+        .map(|(bi, block)| {
+            let mut s = vec![(0f64, 0f64); c];
+            for (r, row) in block.chunks_exact(c).enumerate() {
+                let at = (bi * BLOCK_ROWS + r) * c;
+                for (ch, (acc, v)) in s.iter_mut().zip(row).enumerate() {
+                    let (t0, t1) = term(ch, at + ch, *v);
+                    acc.0 += t0;
+                    acc.1 += t1;
+                }
             }
-            let mean = s / n;
-            let mut s2 = 0f64;
-            for bi in 0..b {
-                s2 += x[(bi * c + ch) * hw..][..hw]
-                    .iter()
-                    .map(|v| (*v as f64 - mean) * (*v as f64 - mean))
-                    .sum::<f64>();
-            }
-            let var = s2 / n;
-            (mean, 1.0 / (var + EPS).sqrt(), var)
+            s
+        })
+        .collect();
+    let mut total = vec![(0f64, 0f64); c];
+    for b in blocks {
+        for (t, v) in total.iter_mut().zip(b) {
+            t.0 += v.0;
+            t.1 += v.1;
+        }
+    }
+    total
+}
+
+/// The per-channel (mean, 1 / sqrt(var + eps), biased var) of x [N, C].
+fn batch_stats(x: &[f32], c: usize) -> Vec<(f64, f64, f64)> {
+    let n = (x.len() / c.max(1)) as f64;
+    let mean: Vec<f64> = channel_sums(x, c, |_, _, v| (v as f64, 0.0))
+        .into_iter()
+        .map(|s| s.0 / n)
+        .collect();
+    let sq = channel_sums(x, c, |ch, _, v| {
+        let d = v as f64 - mean[ch];
+        (d * d, 0.0)
+    });
+    mean.iter()
+        .zip(sq)
+        .map(|(m, s)| {
+            let var = s.0 / n;
+            (*m, 1.0 / (var + EPS).sqrt(), var)
         })
         .collect()
 }
 
 impl BatchNormOp {
-    fn stats_of(&self, x: &[f32], b: usize, c: usize, hw: usize) -> Vec<(f64, f64)> {
+    fn stats_of(&self, x: &[f32], c: usize) -> Vec<(f64, f64)> {
         match &self.stats {
-            Stats::Batch(_) => batch_stats(x, b, c, hw)
+            Stats::Batch(_) => batch_stats(x, c)
                 .into_iter()
                 .map(|(m, i, _)| (m, i))
                 .collect(),
@@ -83,10 +122,11 @@ impl BatchNormOp {
     }
 }
 
-fn dims(l: &Layout) -> candle_core::Result<(usize, usize, usize)> {
+/// (pixels, channels) of a channels-last [B, H, W, C].
+fn dims(l: &Layout) -> candle_core::Result<(usize, usize)> {
     match l.dims() {
-        [b, c, h, w] => Ok((*b, *c, h * w)),
-        d => bail!("batch norm: [B, C, H, W] expected, found {d:?}"),
+        [b, h, w, c] => Ok((b * h * w, *c)),
+        d => bail!("batch norm: [B, H, W, C] expected, found {d:?}"),
     }
 }
 
@@ -104,7 +144,7 @@ impl CustomOp3 for BatchNormOp {
         s3: &CpuStorage,
         l3: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (b, c, hw) = dims(l1)?;
+        let (n, c) = dims(l1)?;
         let (x, w, bias) = (
             f32s(s1, l1, "input")?,
             f32s(s2, l2, "weight")?,
@@ -117,10 +157,13 @@ impl CustomOp3 for BatchNormOp {
                 bias.len()
             )
         }
-        let full = if let Stats::Batch(slot) = &self.stats {
-            let s = batch_stats(x, b, c, hw);
-            let n = (b * hw) as f64;
-            let unbiased = if n > 1.0 { n / (n - 1.0) } else { 1.0 };
+        let full: Vec<(f64, f64)> = if let Stats::Batch(slot) = &self.stats {
+            let s = batch_stats(x, c);
+            let unbiased = if n > 1 {
+                n as f64 / (n as f64 - 1.0)
+            } else {
+                1.0
+            };
             if let Ok(mut g) = slot.lock() {
                 *g = Some((
                     s.iter().map(|t| t.0).collect(),
@@ -129,18 +172,28 @@ impl CustomOp3 for BatchNormOp {
             }
             s.into_iter().map(|(m, i, _)| (m, i)).collect()
         } else {
-            self.stats_of(x, b, c, hw)
+            self.stats_of(x, c)
         };
+        let (scale, shift): (Vec<f32>, Vec<f32>) = full
+            .iter()
+            .enumerate()
+            .map(|(ch, (m, inv))| {
+                let k = w[ch] as f64 * inv;
+                (k as f32, (bias[ch] as f64 - m * k) as f32)
+            })
+            .unzip();
+        let relu = self.relu;
         let mut y = vec![0f32; x.len()];
-        y.par_chunks_mut(hw).enumerate().for_each(|(p, out)| {
-            let ch = p % c;
-            let (m, inv) = full[ch];
-            let scale = (w[ch] as f64 * inv) as f32;
-            let shift = (bias[ch] as f64 - m * inv * w[ch] as f64) as f32;
-            for (o, v) in out.iter_mut().zip(&x[p * hw..(p + 1) * hw]) {
-                *o = v * scale + shift;
-            }
-        });
+        y.par_chunks_mut(BLOCK_ROWS * c)
+            .zip(x.par_chunks(BLOCK_ROWS * c))
+            .for_each(|(out, inp)| {
+                for (orow, irow) in out.chunks_exact_mut(c).zip(inp.chunks_exact(c)) {
+                    for (((o, v), a), b) in orow.iter_mut().zip(irow).zip(&scale).zip(&shift) {
+                        let t = v * a + b;
+                        *o = if relu { t.max(0.0) } else { t };
+                    }
+                }
+            });
         Ok((CpuStorage::F32(y), l1.shape().clone()))
     }
 
@@ -149,51 +202,52 @@ impl CustomOp3 for BatchNormOp {
         x: &Tensor,
         w: &Tensor,
         _bias: &Tensor,
-        _res: &Tensor,
+        res: &Tensor,
         grad: &Tensor,
     ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
-        let (b, c, h, wd) = x.dims4()?;
-        let hw = h * wd;
-        let xs = x.flatten_all()?.to_vec1::<f32>()?;
-        let gs = grad.flatten_all()?.to_vec1::<f32>()?;
+        let c = w.elem_count();
+        let grad = grad.contiguous()?;
         let ws = w.to_vec1::<f32>()?;
-        let stats = self.stats_of(&xs, b, c, hw);
-        let n = (b * hw) as f64;
-        // Per channel: sum(dy), sum(dy * xhat).
-        let sums: Vec<(f64, f64)> = (0..c)
-            .into_par_iter()
-            .map(|ch| {
-                let (m, inv) = stats[ch];
-                let (mut s, mut sx) = (0f64, 0f64);
-                for bi in 0..b {
-                    let o = (bi * c + ch) * hw;
-                    for (g, v) in gs[o..o + hw].iter().zip(&xs[o..o + hw]) {
-                        s += *g as f64;
-                        sx += *g as f64 * (*v as f64 - m) * inv;
-                    }
-                }
-                (s, sx)
-            })
-            .collect();
+        let (xg, xl) = x.storage_and_layout();
+        let (gg, gl) = grad.storage_and_layout();
+        let (yg, yl) = res.storage_and_layout();
+        let (xs, gs, ys) = (
+            cpu_f32s(&xg, xl, "input")?,
+            cpu_f32s(&gg, gl, "gradient")?,
+            cpu_f32s(&yg, yl, "output")?,
+        );
         let train = matches!(self.stats, Stats::Batch(_));
-        let mut dx = vec![0f32; xs.len()];
-        dx.par_chunks_mut(hw).enumerate().for_each(|(p, out)| {
-            let ch = p % c;
+        let relu = self.relu;
+        // The gradient past the ReLU: none where the output was clamped to 0.
+        let g_at = |i: usize| if relu && ys[i] <= 0.0 { 0.0 } else { gs[i] };
+        let stats = self.stats_of(xs, c);
+        let n = (xs.len() / c.max(1)) as f64;
+        // Per channel: sum(dy), sum(dy * xhat).
+        let sums = channel_sums(xs, c, |ch, i, v| {
             let (m, inv) = stats[ch];
-            let k = ws[ch] as f64 * inv;
-            let (s, sx) = sums[ch];
-            let o = p * hw;
-            for ((d, g), v) in out.iter_mut().zip(&gs[o..o + hw]).zip(&xs[o..o + hw]) {
-                *d = if train {
-                    let xhat = (*v as f64 - m) * inv;
-                    (k * (*g as f64 - s / n - xhat * sx / n)) as f32
-                } else {
-                    (k * *g as f64) as f32
-                };
-            }
+            let g = g_at(i) as f64;
+            (g, g * (v as f64 - m) * inv)
         });
+        let mut dx = vec![0f32; xs.len()];
+        dx.par_chunks_mut(BLOCK_ROWS * c)
+            .enumerate()
+            .for_each(|(bi, out)| {
+                for (j, d) in out.iter_mut().enumerate() {
+                    let (i, ch) = (bi * BLOCK_ROWS * c + j, j % c);
+                    let (m, inv) = stats[ch];
+                    let k = ws[ch] as f64 * inv;
+                    let g = g_at(i) as f64;
+                    *d = if train {
+                        let xhat = (xs[i] as f64 - m) * inv;
+                        let (s, sx) = sums[ch];
+                        (k * (g - s / n - xhat * sx / n)) as f32
+                    } else {
+                        (k * g) as f32
+                    };
+                }
+            });
         let dev = x.device();
-        let dx = Tensor::from_vec(dx, (b, c, h, wd), dev)?;
+        let dx = Tensor::from_vec(dx, x.shape(), dev)?;
         let dw = Tensor::from_vec(sums.iter().map(|t| t.1 as f32).collect::<Vec<_>>(), c, dev)?;
         let db = Tensor::from_vec(sums.iter().map(|t| t.0 as f32).collect::<Vec<_>>(), c, dev)?;
         Ok((Some(dx), Some(dw), Some(db)))
@@ -222,8 +276,18 @@ impl BatchNorm2d {
         })
     }
 
-    /// [B, C, H, W] -> same; `train` normalises with the batch and updates the running statistics.
+    /// Channels-last [B, H, W, C] -> same; `train` normalises with the batch and updates the
+    /// running statistics.
     pub fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
+        self.apply(x, train, false)
+    }
+
+    /// `forward` followed by a ReLU, in the same pass.
+    pub fn forward_relu(&self, x: &Tensor, train: bool) -> Result<Tensor> {
+        self.apply(x, train, true)
+    }
+
+    fn apply(&self, x: &Tensor, train: bool, relu: bool) -> Result<Tensor> {
         let x = x.contiguous()?;
         if !train {
             let op = BatchNormOp {
@@ -231,6 +295,7 @@ impl BatchNorm2d {
                     self.running_mean.as_tensor().to_vec1::<f32>()?,
                     self.running_var.as_tensor().to_vec1::<f32>()?,
                 ),
+                relu,
             };
             return Ok(x.apply_op3(&self.weight, &self.bias, op)?);
         }
@@ -240,6 +305,7 @@ impl BatchNorm2d {
             &self.bias,
             BatchNormOp {
                 stats: Stats::Batch(slot.clone()),
+                relu,
             },
         )?;
         let measured = slot.lock().ok().and_then(|mut g| g.take());

@@ -1,4 +1,6 @@
-//! A bias-free 2-D convolution (ResNet's) as unfold + one matrix multiply over the whole batch.
+//! A bias-free 2-D convolution (ResNet's) on channels-last images as unfold + one matrix
+//! multiply over the whole batch: the product [B * Ho * Wo, Cout] is already the channels-last
+//! output, and a 1x1 convolution of stride 1 needs no unfold at all.
 
 use crate::error::Result;
 use crate::params::{Init, Params};
@@ -39,9 +41,9 @@ impl Conv2d {
         })
     }
 
-    /// [B, C, H, W] -> [B, out, Ho, Wo].
+    /// Channels-last [B, H, W, C] -> [B, Ho, Wo, out].
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let (batch, channels, height, width) = x.dims4()?;
+        let (batch, height, width, channels) = x.dims4()?;
         let cout = self.weight.dim(0)?;
         let g = Unfold {
             batch,
@@ -52,13 +54,13 @@ impl Conv2d {
             stride: self.stride,
             padding: self.padding,
         };
-        let cols = x.contiguous()?.apply_op1(Im2Col(g))?;
+        let cols = if self.kernel == 1 && self.stride == 1 && self.padding == 0 {
+            x.reshape((batch * height * width, channels))?
+        } else {
+            x.contiguous()?.apply_op1(Im2Col(g))?
+        };
         let w = self.weight.reshape((cout, g.patch_len()))?;
         let y = cols.matmul(&w.t()?)?; // [B * Ho * Wo, out]
-        let (ho, wo) = (g.out_height(), g.out_width());
-        Ok(y.reshape((batch, ho * wo, cout))?
-            .transpose(1, 2)?
-            .contiguous()?
-            .reshape((batch, cout, ho, wo))?)
+        Ok(y.reshape((batch, g.out_height(), g.out_width(), cout))?)
     }
 }

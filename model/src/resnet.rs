@@ -1,12 +1,14 @@
 //! ResNet-18 (torchvision layout and key names: conv1, bn1, layer1.0.conv1, ...,
-//! layer2.0.downsample.0/1) up to the global average pool: [B, C, H, W] -> [B, 512].
+//! layer2.0.downsample.0/1) up to the global average pool: [B, C, H, W] -> [B, 512]. Inside, the
+//! images are channels-last [B, H, W, C], the layout in which a convolution is one matrix
+//! multiply without transposes.
 
 use crate::batchnorm::BatchNorm2d as BatchNorm;
 use crate::conv::Conv2d;
 use crate::error::Result;
 use crate::maxpool::max_pool_3_2_1;
 use crate::params::Params;
-use candle_core::{Tensor, D};
+use candle_core::Tensor;
 
 /// The width of the encoder's output.
 pub const FEATURES: usize = 512;
@@ -47,7 +49,7 @@ impl BasicBlock {
     }
 
     fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
-        let y = self.bn1.forward(&self.conv1.forward(x)?, train)?.relu()?;
+        let y = self.bn1.forward_relu(&self.conv1.forward(x)?, train)?;
         let y = self.bn2.forward(&self.conv2.forward(&y)?, train)?;
         let skip = match &self.downsample {
             Some((c, b)) => b.forward(&c.forward(x)?, train)?,
@@ -85,11 +87,13 @@ impl ResNet18 {
 
     /// [B, C, H, W] -> [B, 512]; `train` selects batch statistics (and updates the running ones).
     pub fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
-        let mut y = self.bn1.forward(&self.conv1.forward(x)?, train)?.relu()?;
+        let x = x.permute((0, 2, 3, 1))?.contiguous()?;
+        let mut y = self.bn1.forward_relu(&self.conv1.forward(&x)?, train)?;
         y = max_pool_3_2_1(&y)?;
         for b in &self.blocks {
             y = b.forward(&y, train)?;
         }
-        Ok(y.mean(D::Minus1)?.mean(D::Minus1)?)
+        let (b, h, w, c) = y.dims4()?;
+        Ok(y.reshape((b, h * w, c))?.mean(1)?)
     }
 }

@@ -1,8 +1,9 @@
 //! Convolution as unfold (im2col) + matrix multiply: candle's CPU convolution backward goes
 //! through a slow transposed convolution, while its matrix multiply is fast and differentiates.
-//! `Im2Col` turns [B, C, H, W] into the patch matrix [B * Ho * Wo, C * k * k] (column index
-//! c * k * k + ky * k + kx, the layout of a [Cout, C, k, k] weight); its backward is `Col2Im`,
-//! which sums every patch entry back onto the pixel it came from.
+//! `Im2Col` turns a channels-last image [B, H, W, C] into the patch matrix [B * Ho * Wo, C * k * k]
+//! (column index c * k * k + ky * k + kx, the layout of a torchvision [Cout, C, k, k] weight), so
+//! the product with the weight is the channels-last output [B, Ho, Wo, Cout] without a transpose;
+//! its backward is `Col2Im`, which sums every patch entry back onto the pixel it came from.
 
 use candle_core::{bail, CpuStorage, CustomOp1, Layout, Result, Shape, Tensor};
 use rayon::prelude::*;
@@ -71,32 +72,33 @@ impl CustomOp1 for Im2Col {
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
         let g = self.0;
         g.check()?;
-        if l.dims() != [g.batch, g.channels, g.height, g.width] {
+        if l.dims() != [g.batch, g.height, g.width, g.channels] {
             bail!("im2col: input {:?}, expected {g:?}", l.dims())
         }
         let x = contiguous_f32(s, l, "im2col")?;
         let (ho, wo, k, pl) = (g.out_height(), g.out_width(), g.kernel, g.patch_len());
+        let (c, kk, row_len) = (g.channels, k * k, g.width * g.channels);
         let mut out = vec![0f32; g.batch * ho * wo * pl];
         // One chunk per output row of one image: disjoint writes, any thread count.
         out.par_chunks_mut(wo * pl)
             .enumerate()
             .for_each(|(row, chunk)| {
                 let (b, oy) = (row / ho, row % ho);
-                for ox in 0..wo {
-                    let dst = &mut chunk[ox * pl..(ox + 1) * pl];
-                    for c in 0..g.channels {
-                        let plane =
-                            &x[(b * g.channels + c) * g.height * g.width..][..g.height * g.width];
-                        for ky in 0..k {
-                            let Some(iy) = g.source(oy, ky, g.height) else {
+                for ky in 0..k {
+                    let Some(iy) = g.source(oy, ky, g.height) else {
+                        continue;
+                    };
+                    let src_row = &x[(b * g.height + iy) * row_len..][..row_len];
+                    for ox in 0..wo {
+                        let dst = &mut chunk[ox * pl..(ox + 1) * pl];
+                        for kx in 0..k {
+                            let Some(ix) = g.source(ox, kx, g.width) else {
                                 continue;
                             };
-                            let src = &plane[iy * g.width..(iy + 1) * g.width];
-                            let d = &mut dst[(c * k + ky) * k..(c * k + ky + 1) * k];
-                            for (kx, v) in d.iter_mut().enumerate() {
-                                if let Some(ix) = g.source(ox, kx, g.width) {
-                                    *v = src[ix];
-                                }
+                            let pixel = &src_row[ix * c..(ix + 1) * c];
+                            let at = ky * k + kx;
+                            for (d, v) in dst[at..].iter_mut().step_by(kk).zip(pixel) {
+                                *d = *v;
                             }
                         }
                     }
@@ -126,30 +128,40 @@ impl CustomOp1 for Col2Im {
             bail!("col2im: input {:?}, expected {g:?}", l.dims())
         }
         let cols = contiguous_f32(s, l, "col2im")?;
-        let hw = g.height * g.width;
-        let mut out = vec![0f32; g.batch * g.channels * hw];
-        // One chunk per (image, channel) plane, summed in a fixed order.
-        out.par_chunks_mut(hw).enumerate().for_each(|(p, plane)| {
-            let (b, c) = (p / g.channels, p % g.channels);
-            for oy in 0..ho {
-                for ox in 0..wo {
-                    let src = &cols[((b * ho + oy) * wo + ox) * pl + c * k * k..][..k * k];
-                    for ky in 0..k {
-                        let Some(iy) = g.source(oy, ky, g.height) else {
-                            continue;
-                        };
+        let (c, kk, row_len) = (g.channels, k * k, g.width * g.channels);
+        let mut out = vec![0f32; g.batch * g.height * row_len];
+        // One chunk per input row of one image, its sums in a fixed order: any thread count.
+        out.par_chunks_mut(row_len)
+            .enumerate()
+            .for_each(|(row, dst_row)| {
+                let (b, iy) = (row / g.height, row % g.height);
+                for ky in 0..k {
+                    // The output row oy whose tap ky reads input row iy: oy * stride + ky = iy + pad.
+                    let Some(t) = (iy + g.padding).checked_sub(ky) else {
+                        continue;
+                    };
+                    if t % g.stride != 0 || t / g.stride >= ho {
+                        continue;
+                    }
+                    let oy = t / g.stride;
+                    for ox in 0..wo {
+                        let src = &cols[((b * ho + oy) * wo + ox) * pl..][..pl];
                         for kx in 0..k {
-                            if let Some(ix) = g.source(ox, kx, g.width) {
-                                plane[iy * g.width + ix] += src[ky * k + kx];
+                            let Some(ix) = g.source(ox, kx, g.width) else {
+                                continue;
+                            };
+                            let pixel = &mut dst_row[ix * c..(ix + 1) * c];
+                            let at = ky * k + kx;
+                            for (d, v) in pixel.iter_mut().zip(src[at..].iter().step_by(kk)) {
+                                *d += *v;
                             }
                         }
                     }
                 }
-            }
-        });
+            });
         Ok((
             CpuStorage::F32(out),
-            Shape::from((g.batch, g.channels, g.height, g.width)),
+            Shape::from((g.batch, g.height, g.width, g.channels)),
         ))
     }
 }

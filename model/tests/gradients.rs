@@ -1,5 +1,6 @@
 //! The hand-written pieces of the backward pass against finite differences: the stem max pool,
-//! the unfold convolution, the fused BatchNorm, and a whole training step.
+//! the unfold convolution, the fused BatchNorm (with and without its ReLU), and a whole training
+//! step. The pieces take channels-last images; the tests build channels-first ones and permute.
 
 use candle_core::{Device, Tensor, Var, D};
 use irispath_model::batchnorm::BatchNorm2d;
@@ -46,6 +47,14 @@ fn analytic(x: &[f32], shape: &[usize], loss: &dyn Fn(&Tensor) -> Tensor) -> Vec
         .unwrap()
 }
 
+/// Channels-first [B, C, H, W] to channels-last [B, H, W, C] and back.
+fn to_nhwc(t: &Tensor) -> Tensor {
+    t.permute((0, 2, 3, 1)).unwrap().contiguous().unwrap()
+}
+fn to_nchw(t: &Tensor) -> Tensor {
+    t.permute((0, 3, 1, 2)).unwrap().contiguous().unwrap()
+}
+
 fn assert_close(a: &[f32], b: &[f32], tol: f32, what: &str) {
     assert_eq!(a.len(), b.len());
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
@@ -86,9 +95,8 @@ fn max_pool_matches_a_plain_pool_and_its_gradient_matches_finite_differences() {
         // Distinct values 0.1 apart: a step of 0.02 never changes which element wins.
         let mut x: Vec<f32> = (0..2 * h * w).map(|i| i as f32 * 0.1 - 3.0).collect();
         x.shuffle(&mut ChaCha8Rng::seed_from_u64(h as u64 * 31 + w as u64));
-        let pooled =
-            max_pool_3_2_1(&Tensor::from_vec(x.clone(), &shape[..], &Device::Cpu).unwrap())
-                .unwrap();
+        let pool = |t: &Tensor| to_nchw(&max_pool_3_2_1(&to_nhwc(t)).unwrap());
+        let pooled = pool(&Tensor::from_vec(x.clone(), &shape[..], &Device::Cpu).unwrap());
         let (ho, wo) = ((h - 1) / 2 + 1, (w - 1) / 2 + 1);
         assert_eq!(pooled.dims(), [1, 2, ho, wo]);
         assert_eq!(
@@ -97,12 +105,7 @@ fn max_pool_matches_a_plain_pool_and_its_gradient_matches_finite_differences() {
             "{h}x{w}"
         );
         let r = Tensor::from_vec(random(&[1, 2, ho, wo], 7), (1, 2, ho, wo), &Device::Cpu).unwrap();
-        let loss = |t: &Tensor| {
-            (max_pool_3_2_1(t).unwrap() * &r)
-                .unwrap()
-                .sum_all()
-                .unwrap()
-        };
+        let loss = |t: &Tensor| (pool(t) * &r).unwrap().sum_all().unwrap();
         let a = analytic(&x, &shape, &loss);
         let n = numeric(&x, &shape, 0.02, &|t| loss(t).to_scalar::<f32>().unwrap());
         assert_close(&a, &n, 1e-3, &format!("max pool {h}x{w}"));
@@ -121,13 +124,21 @@ fn max_pool_matches_a_plain_pool_and_its_gradient_matches_finite_differences() {
 
 #[test]
 fn unfold_convolution_matches_candle_and_finite_differences() {
-    for (k, stride, pad, h) in [(3, 1, 1, 6), (3, 2, 1, 7), (7, 2, 3, 9), (1, 2, 0, 6)] {
+    // (1, 1, 0): the 1x1 convolution without an unfold.
+    for (k, stride, pad, h) in [
+        (3, 1, 1, 6),
+        (3, 2, 1, 7),
+        (7, 2, 3, 9),
+        (1, 2, 0, 6),
+        (1, 1, 0, 5),
+    ] {
         let mut p = Params::seeded(k as u64 + stride as u64);
         let conv = Conv2d::new(&mut p, "c", 2, 3, k, stride, pad).unwrap();
         let shape = [2, 2, h, h];
         let x = random(&shape, 11);
         let xt = Tensor::from_vec(x.clone(), &shape[..], &Device::Cpu).unwrap();
-        let ours = conv.forward(&xt).unwrap();
+        let conv_nchw = |t: &Tensor| to_nchw(&conv.forward(&to_nhwc(t)).unwrap());
+        let ours = conv_nchw(&xt);
         let theirs = xt.conv2d(&conv.weight, pad, stride, 1, 1).unwrap();
         assert_eq!(ours.dims(), theirs.dims());
         let diff = (ours.clone() - theirs)
@@ -141,7 +152,7 @@ fn unfold_convolution_matches_candle_and_finite_differences() {
             "k {k} stride {stride}"
         );
         let r = Tensor::from_vec(random(ours.dims(), 5), ours.dims(), &Device::Cpu).unwrap();
-        let loss = |t: &Tensor| (conv.forward(t).unwrap() * &r).unwrap().sum_all().unwrap();
+        let loss = |t: &Tensor| (conv_nchw(t) * &r).unwrap().sum_all().unwrap();
         let a = analytic(&x, &shape, &loss);
         let n = numeric(&x, &shape, 1e-2, &|t| loss(t).to_scalar::<f32>().unwrap());
         assert_close(&a, &n, 2e-3, &format!("conv k {k} stride {stride}"));
@@ -152,29 +163,43 @@ fn unfold_convolution_matches_candle_and_finite_differences() {
 fn batch_norm_gradient_matches_finite_differences_and_updates_running_statistics() {
     let mut p = Params::seeded(3);
     let bn = BatchNorm2d::new(&mut p, "bn", 3).unwrap();
-    let shape = [4, 3, 3, 2];
+    // Channels-last: 4 images of 3x2 pixels, 3 channels.
+    let shape = [4, 3, 2, 3];
     let x: Vec<f32> = random(&shape, 2).iter().map(|v| v * 2.0 + 0.5).collect();
     let r = Tensor::from_vec(random(&shape, 9), &shape[..], &Device::Cpu).unwrap();
     // The loss is nonlinear in the output, so the mean and variance terms of the backward count.
-    let loss = |t: &Tensor| {
-        (bn.forward(t, true).unwrap() * &r)
-            .unwrap()
-            .sqr()
-            .unwrap()
-            .sum_all()
-            .unwrap()
-    };
-    let a = analytic(&x, &shape, &loss);
-    let n = numeric(&x, &shape, 1e-2, &|t| loss(t).to_scalar::<f32>().unwrap());
-    assert_close(&a, &n, 5e-3, "batch norm");
+    for relu in [false, true] {
+        let loss = |t: &Tensor| {
+            let y = if relu {
+                bn.forward_relu(t, true).unwrap()
+            } else {
+                bn.forward(t, true).unwrap()
+            };
+            (y * &r).unwrap().sqr().unwrap().sum_all().unwrap()
+        };
+        let a = analytic(&x, &shape, &loss);
+        let n = numeric(&x, &shape, 1e-2, &|t| loss(t).to_scalar::<f32>().unwrap());
+        assert_close(&a, &n, 5e-3, &format!("batch norm, relu {relu}"));
+    }
+    // The fused ReLU is the ReLU of the plain output.
+    let xt = Tensor::from_vec(x.clone(), &shape[..], &Device::Cpu).unwrap();
+    let plain = bn.forward(&xt, true).unwrap().relu().unwrap();
+    let fused = bn.forward_relu(&xt, true).unwrap();
+    assert_eq!(
+        plain.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+        fused.flatten_all().unwrap().to_vec1::<f32>().unwrap()
+    );
     // Running statistics moved by 0.1 towards the batch's (unbiased variance), per call.
-    let p2 = Params::seeded(3);
-    drop(p2);
     let mut q = Params::seeded(4);
     let bn2 = BatchNorm2d::new(&mut q, "bn", 3).unwrap();
-    let xt = Tensor::from_vec(x.clone(), &shape[..], &Device::Cpu).unwrap();
     bn2.forward(&xt, true).unwrap();
-    let per_channel = xt.transpose(0, 1).unwrap().flatten_from(1).unwrap();
+    let per_channel = xt
+        .reshape((24, 3))
+        .unwrap()
+        .t()
+        .unwrap()
+        .contiguous()
+        .unwrap();
     let mean = per_channel
         .mean(D::Minus1)
         .unwrap()
