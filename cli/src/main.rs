@@ -67,6 +67,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    irispath_model::threads::quiet_candle_pool();
     die_quietly_on_a_closed_pipe();
     let cli = Cli::parse();
     tracing_subscriber::fmt()

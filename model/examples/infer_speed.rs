@@ -6,6 +6,7 @@ use irispath_model::{train::build, ArchOptions, Sample, Variant};
 use rand::{Rng, SeedableRng};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    irispath_model::threads::quiet_candle_pool();
     let args: Vec<String> = std::env::args().collect();
     let batch: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(16);
     let px: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(64);
@@ -36,24 +37,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (net, _params) = build(&arch, &samples, None)?;
     let refs: Vec<&Sample> = samples.iter().collect();
-    let mut total = 0.0;
+    let (mut total, mut cpu) = (0.0, 0.0);
     for s in 0..=batches {
         let t0 = std::time::Instant::now();
+        let c0 = irispath_model::threads::process_cpu_seconds();
         let b = irispath_model::sample::batch(&refs, &net.config.normalisation, px)?;
         let y = net.forward(&b.rgb, &b.ir, &b.speed)?;
         let first = y.flatten_all()?.to_vec1::<f32>()?[0];
         let dt = t0.elapsed().as_secs_f64();
         if s > 0 {
             total += dt;
+            cpu += irispath_model::threads::process_cpu_seconds() - c0;
         }
         println!("batch {s}: first cost {first:.4}, {dt:.3} s");
     }
     let per = total / batches.max(1) as f64;
+    let cpu_per = cpu / batches.max(1) as f64;
     println!(
-        "{} batch {batch}, {px} px, {} threads: {per:.3} s/batch, {:.1} patches/s",
+        "{} batch {batch}, {px} px, {} threads: {per:.3} s/batch, {:.1} patches/s; {cpu_per:.3} CPU s/batch, {:.1} patches per CPU s",
         variant.name(),
         candle_core::utils::get_num_threads(),
-        batch as f64 / per
+        batch as f64 / per,
+        batch as f64 / cpu_per
     );
     Ok(())
 }

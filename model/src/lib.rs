@@ -21,6 +21,7 @@ pub mod params;
 pub mod plot;
 pub mod resnet;
 pub mod sample;
+pub mod threads;
 pub mod train;
 pub mod unfold;
 

@@ -27,6 +27,9 @@ use table::{CostmapRow, TABLE_FILE};
 pub const MAX_MISSING_RGB: f64 = 0.5;
 /// Patches per forward pass.
 pub const INFERENCE_BATCH: usize = 16;
+/// Pairs whose patches are read, go through the network and are written together: enough
+/// patches for full batches, few enough to keep the memory small.
+pub const PAIRS_PER_GROUP: usize = 8;
 
 /// Options of `costmap`.
 #[derive(Clone, Debug)]
@@ -81,21 +84,25 @@ pub fn pairs_dir(data: &Path) -> PathBuf {
     }
 }
 
-/// The cost of every sample, in order: batches of INFERENCE_BATCH over all cores.
+/// The cost of every sample, in order: batches of INFERENCE_BATCH one after the other, each
+/// spread over all cores by the operations themselves (parallel batches would each get a share
+/// of the cores and halve the batch the matrix multiplies see).
 pub fn infer(net: &FusionNet, samples: &[Sample]) -> Result<Vec<f32>> {
-    let parts = samples
-        .par_chunks(INFERENCE_BATCH)
-        .map(|chunk| -> Result<Vec<f32>> {
-            let refs: Vec<&Sample> = chunk.iter().collect();
-            let b = batch(&refs, &net.config.normalisation, patch_side(chunk))?;
-            let y = net.forward(&b.rgb, &b.ir, &b.speed)?;
-            Ok(y.flatten_all()?.to_vec1::<f32>()?)
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(parts.concat())
+    infer_refs(net, &samples.iter().collect::<Vec<_>>())
 }
 
-fn patch_side(chunk: &[Sample]) -> usize {
+/// `infer` of samples held elsewhere.
+pub fn infer_refs(net: &FusionNet, samples: &[&Sample]) -> Result<Vec<f32>> {
+    let mut costs = Vec::with_capacity(samples.len());
+    for refs in samples.chunks(INFERENCE_BATCH) {
+        let b = batch(refs, &net.config.normalisation, patch_side(refs))?;
+        let y = net.forward(&b.rgb, &b.ir, &b.speed)?;
+        costs.extend(y.flatten_all()?.to_vec1::<f32>()?);
+    }
+    Ok(costs)
+}
+
+fn patch_side(chunk: &[&Sample]) -> usize {
     chunk
         .first()
         .map(|s| (s.ir.len() as f64).sqrt().round() as usize)
@@ -139,6 +146,59 @@ pub fn grid_patches(
     Ok((rows, cols, samples, enough))
 }
 
+/// The patches of one pair that have a cost (all, or those with enough warped RGB where the
+/// variant reads it) and the pair's grid.
+pub struct PairPatches {
+    pub rows: usize,
+    pub cols: usize,
+    /// Per grid cell, whether its patch is in `kept`.
+    pub has_cost: Vec<bool>,
+    pub kept: Vec<Sample>,
+}
+
+/// Reads the patches of one pair that get a cost.
+pub fn pair_patches(
+    net: &FusionNet,
+    pairs_dir: &Path,
+    pair: &PairEntry,
+    patch_px: usize,
+    stride: usize,
+    speed_mps: f32,
+) -> Result<PairPatches> {
+    let (rows, cols, samples, enough) = grid_patches(pairs_dir, pair, patch_px, stride, speed_mps)?;
+    let needs_rgb = net.config.variant.uses_rgb();
+    let has_cost: Vec<bool> = enough.iter().map(|ok| *ok || !needs_rgb).collect();
+    let kept = samples
+        .into_iter()
+        .zip(&has_cost)
+        .filter(|(_, keep)| **keep)
+        .map(|(s, _)| s)
+        .collect();
+    Ok(PairPatches {
+        rows,
+        cols,
+        has_cost,
+        kept,
+    })
+}
+
+/// The costmap (row-major, NaN where a cell has no cost) of a pair's patches from the costs of
+/// its kept patches in order.
+pub fn costmap_of(patches: &PairPatches, costs: &[f32]) -> Vec<f32> {
+    let mut next = costs.iter();
+    patches
+        .has_cost
+        .iter()
+        .map(|has| {
+            if *has {
+                next.next().copied().unwrap_or(f32::NAN)
+            } else {
+                f32::NAN
+            }
+        })
+        .collect()
+}
+
 /// The costmap of one pair: rows x cols, NaN where the variant reads the RGB and the patch
 /// has too little of it.
 pub fn pair_costmap(
@@ -149,26 +209,9 @@ pub fn pair_costmap(
     stride: usize,
     speed_mps: f32,
 ) -> Result<(usize, usize, Vec<f32>)> {
-    let (rows, cols, samples, enough) = grid_patches(pairs_dir, pair, patch_px, stride, speed_mps)?;
-    let needs_rgb = net.config.variant.uses_rgb();
-    let keep: Vec<Sample> = samples
-        .into_iter()
-        .zip(&enough)
-        .filter(|(_, ok)| **ok || !needs_rgb)
-        .map(|(s, _)| s)
-        .collect();
-    let mut costs = infer(net, &keep)?.into_iter();
-    let out = enough
-        .iter()
-        .map(|ok| {
-            if *ok || !needs_rgb {
-                costs.next().unwrap_or(f32::NAN)
-            } else {
-                f32::NAN
-            }
-        })
-        .collect();
-    Ok((rows, cols, out))
+    let patches = pair_patches(net, pairs_dir, pair, patch_px, stride, speed_mps)?;
+    let costs = infer(net, &patches.kept)?;
+    Ok((patches.rows, patches.cols, costmap_of(&patches, &costs)))
 }
 
 fn stats(costs: &[f32]) -> (f64, f64, f64) {
@@ -210,73 +253,110 @@ pub fn write_costmaps(
     let range = render::overlay_range(&net.config.normalisation);
     std::fs::create_dir_all(out.join("bev")).map_err(|e| ModelError::io(out, e))?;
     progress.start(pairs.len());
-    let done = pairs
-        .par_iter()
-        .map(|p| -> Result<Option<(CostmapRow, usize, usize)>> {
-            let Some(speed) = o.speed_mps.or(p.speed_mps) else {
+    let mut done = Vec::with_capacity(pairs.len());
+    // Group by group: the patches read in parallel, one inference over all of them (full
+    // batches, every core inside each), the outputs rendered and written in parallel.
+    for group in pairs.chunks(PAIRS_PER_GROUP) {
+        let read = group
+            .par_iter()
+            .map(|p| -> Result<Option<(f64, PairPatches)>> {
+                let Some(speed) = o.speed_mps.or(p.speed_mps) else {
+                    return Ok(None);
+                };
+                let patches = pair_patches(net, &dir, p, patch_px, o.stride, speed as f32)?;
+                Ok(Some((speed, patches)))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let kept: Vec<&Sample> = read
+            .iter()
+            .flatten()
+            .flat_map(|(_, patches)| patches.kept.iter())
+            .collect();
+        let all_costs = infer_refs(net, &kept)?;
+        let mut at = 0;
+        let jobs: Vec<(&PairEntry, Option<(f64, PairPatches, &[f32])>)> = group
+            .iter()
+            .zip(read)
+            .map(|(p, r)| {
+                let r = r.map(|(speed, patches)| {
+                    let n = patches.kept.len();
+                    let costs = &all_costs[at.min(all_costs.len())..(at + n).min(all_costs.len())];
+                    at += n;
+                    (speed, patches, costs)
+                });
+                (p, r)
+            })
+            .collect();
+        let written = jobs
+            .into_par_iter()
+            .map(|(p, r)| -> Result<Option<(CostmapRow, usize, usize)>> {
+                let Some((speed, patches, kept_costs)) = r else {
+                    progress.pair_done();
+                    return Ok(None);
+                };
+                let (rows, cols) = (patches.rows, patches.cols);
+                let costs = costmap_of(&patches, kept_costs);
+                let ir8 = read_ir(&dir.join(&p.ir8_path))?;
+                let (w, h) = (ir8.width, ir8.height);
+                let grey: Vec<u8> = ir8.counts.iter().map(|c| (*c).min(255) as u8).collect();
+                let px = grid::pixel_costs(&costs, (rows, cols), (w, h), patch_px, o.stride);
+                let bev = ground::bev(&cells, &px, w);
+                let stamp = p.ir_stamp_ns;
+                let row = CostmapRow {
+                    run_id: p.run_id.clone(),
+                    ir_stamp_ns: stamp,
+                    npy_path: format!("{stamp}.npy"),
+                    png_path: format!("{stamp}.png"),
+                    overlay_path: format!("{stamp}_overlay.png"),
+                    bev_path: format!("bev/{stamp}.npy"),
+                    rows,
+                    cols,
+                    patch_px,
+                    stride: o.stride,
+                    speed_mps: speed,
+                    png_scale: scale,
+                    bev_cell_m: BEV_CELL_M,
+                    bev_x_min_m: BEV_X_MIN_M,
+                    bev_y_min_m: BEV_Y_MIN_M,
+                    model_sha256: model.weights_sha256.clone(),
+                    variant: net.config.variant.name().into(),
+                    min: 0.0,
+                    max: 0.0,
+                    mean: 0.0,
+                };
+                let (min, max, mean) = stats(&costs);
+                write_atomic(
+                    &out.join(&row.npy_path),
+                    &npy::npy_f32(&[rows, cols], &costs),
+                )?;
+                write_atomic(
+                    &out.join(&row.png_path),
+                    &render::costmap_png(&costs, rows, cols, scale)?,
+                )?;
+                write_atomic(
+                    &out.join(&row.overlay_path),
+                    &render::overlay_png(&grey, &px, w, h, range)?,
+                )?;
+                write_atomic(
+                    &out.join(&row.bev_path),
+                    &npy::npy_f32(&[BEV_CELLS, BEV_CELLS], &bev),
+                )?;
+                let nan = costs.iter().filter(|c| c.is_nan()).count();
                 progress.pair_done();
-                return Ok(None);
-            };
-            let (rows, cols, costs) = pair_costmap(net, &dir, p, patch_px, o.stride, speed as f32)?;
-            let ir8 = read_ir(&dir.join(&p.ir8_path))?;
-            let (w, h) = (ir8.width, ir8.height);
-            let grey: Vec<u8> = ir8.counts.iter().map(|c| (*c).min(255) as u8).collect();
-            let px = grid::pixel_costs(&costs, (rows, cols), (w, h), patch_px, o.stride);
-            let bev = ground::bev(&cells, &px, w);
-            let stamp = p.ir_stamp_ns;
-            let row = CostmapRow {
-                run_id: p.run_id.clone(),
-                ir_stamp_ns: stamp,
-                npy_path: format!("{stamp}.npy"),
-                png_path: format!("{stamp}.png"),
-                overlay_path: format!("{stamp}_overlay.png"),
-                bev_path: format!("bev/{stamp}.npy"),
-                rows,
-                cols,
-                patch_px,
-                stride: o.stride,
-                speed_mps: speed,
-                png_scale: scale,
-                bev_cell_m: BEV_CELL_M,
-                bev_x_min_m: BEV_X_MIN_M,
-                bev_y_min_m: BEV_Y_MIN_M,
-                model_sha256: model.weights_sha256.clone(),
-                variant: net.config.variant.name().into(),
-                min: 0.0,
-                max: 0.0,
-                mean: 0.0,
-            };
-            let (min, max, mean) = stats(&costs);
-            write_atomic(
-                &out.join(&row.npy_path),
-                &npy::npy_f32(&[rows, cols], &costs),
-            )?;
-            write_atomic(
-                &out.join(&row.png_path),
-                &render::costmap_png(&costs, rows, cols, scale)?,
-            )?;
-            write_atomic(
-                &out.join(&row.overlay_path),
-                &render::overlay_png(&grey, &px, w, h, range)?,
-            )?;
-            write_atomic(
-                &out.join(&row.bev_path),
-                &npy::npy_f32(&[BEV_CELLS, BEV_CELLS], &bev),
-            )?;
-            let nan = costs.iter().filter(|c| c.is_nan()).count();
-            progress.pair_done();
-            Ok(Some((
-                CostmapRow {
-                    min,
-                    max,
-                    mean,
-                    ..row
-                },
-                costs.len(),
-                nan,
-            )))
-        })
-        .collect::<Result<Vec<_>>>()?;
+                Ok(Some((
+                    CostmapRow {
+                        min,
+                        max,
+                        mean,
+                        ..row
+                    },
+                    costs.len(),
+                    nan,
+                )))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        done.extend(written);
+    }
     let mut summary = CostmapSummary {
         pairs: pairs.len(),
         table: out.join(TABLE_FILE),
