@@ -69,7 +69,7 @@ pub struct ResNet18 {
 impl ResNet18 {
     /// An encoder of `channels` input channels whose keys start with `name.`.
     pub fn new(p: &mut Params, name: &str, channels: usize) -> Result<ResNet18> {
-        let conv1 = Conv2d::new(p, &format!("{name}.conv1"), channels, 64, 7, 2, 3)?;
+        let conv1 = Conv2d::new(p, &format!("{name}.conv1"), channels, 64, 7, 2, 3)?.on_data();
         let bn1 = batch_norm(p, &format!("{name}.bn1"), 64)?;
         let mut blocks = Vec::new();
         let mut cin = 64;

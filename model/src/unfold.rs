@@ -33,7 +33,7 @@ impl Unfold {
     pub fn patch_len(&self) -> usize {
         self.channels * self.kernel * self.kernel
     }
-    fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<()> {
         if self.kernel == 0
             || self.stride == 0
             || self.height + 2 * self.padding < self.kernel
@@ -49,6 +49,39 @@ impl Unfold {
         let i = (o * self.stride + k) as isize - self.padding as isize;
         (i >= 0 && (i as usize) < size).then_some(i as usize)
     }
+}
+
+/// The patch matrix [B * Ho * Wo, C * k * k] of a contiguous channels-last image x.
+pub fn im2col(g: &Unfold, x: &[f32]) -> Vec<f32> {
+    let (ho, wo, k, pl) = (g.out_height(), g.out_width(), g.kernel, g.patch_len());
+    let (c, kk, row_len) = (g.channels, k * k, g.width * g.channels);
+    let mut out = vec![0f32; g.batch * ho * wo * pl];
+    // One chunk per output row of one image: disjoint writes, any thread count.
+    out.par_chunks_mut(wo * pl)
+        .enumerate()
+        .for_each(|(row, chunk)| {
+            let (b, oy) = (row / ho, row % ho);
+            for ky in 0..k {
+                let Some(iy) = g.source(oy, ky, g.height) else {
+                    continue;
+                };
+                let src_row = &x[(b * g.height + iy) * row_len..][..row_len];
+                for ox in 0..wo {
+                    let dst = &mut chunk[ox * pl..(ox + 1) * pl];
+                    for kx in 0..k {
+                        let Some(ix) = g.source(ox, kx, g.width) else {
+                            continue;
+                        };
+                        let pixel = &src_row[ix * c..(ix + 1) * c];
+                        let at = ky * k + kx;
+                        for (d, v) in dst[at..].iter_mut().step_by(kk).zip(pixel) {
+                            *d = *v;
+                        }
+                    }
+                }
+            }
+        });
+    out
 }
 
 fn contiguous_f32<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> Result<&'a [f32]> {
@@ -76,34 +109,8 @@ impl CustomOp1 for Im2Col {
             bail!("im2col: input {:?}, expected {g:?}", l.dims())
         }
         let x = contiguous_f32(s, l, "im2col")?;
-        let (ho, wo, k, pl) = (g.out_height(), g.out_width(), g.kernel, g.patch_len());
-        let (c, kk, row_len) = (g.channels, k * k, g.width * g.channels);
-        let mut out = vec![0f32; g.batch * ho * wo * pl];
-        // One chunk per output row of one image: disjoint writes, any thread count.
-        out.par_chunks_mut(wo * pl)
-            .enumerate()
-            .for_each(|(row, chunk)| {
-                let (b, oy) = (row / ho, row % ho);
-                for ky in 0..k {
-                    let Some(iy) = g.source(oy, ky, g.height) else {
-                        continue;
-                    };
-                    let src_row = &x[(b * g.height + iy) * row_len..][..row_len];
-                    for ox in 0..wo {
-                        let dst = &mut chunk[ox * pl..(ox + 1) * pl];
-                        for kx in 0..k {
-                            let Some(ix) = g.source(ox, kx, g.width) else {
-                                continue;
-                            };
-                            let pixel = &src_row[ix * c..(ix + 1) * c];
-                            let at = ky * k + kx;
-                            for (d, v) in dst[at..].iter_mut().step_by(kk).zip(pixel) {
-                                *d = *v;
-                            }
-                        }
-                    }
-                }
-            });
+        let out = im2col(&g, x);
+        let (ho, wo, pl) = (g.out_height(), g.out_width(), g.patch_len());
         Ok((CpuStorage::F32(out), Shape::from((g.batch * ho * wo, pl))))
     }
 

@@ -156,7 +156,68 @@ fn unfold_convolution_matches_candle_and_finite_differences() {
         let a = analytic(&x, &shape, &loss);
         let n = numeric(&x, &shape, 1e-2, &|t| loss(t).to_scalar::<f32>().unwrap());
         assert_close(&a, &n, 2e-3, &format!("conv k {k} stride {stride}"));
+        // The weight's gradient, from the convolution's own backward.
+        let w = conv.weight.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let w_shape = conv.weight.dims().to_vec();
+        let with_weight = |wt: &Tensor| {
+            let c = Conv2d {
+                weight: wt.clone(),
+                kernel: k,
+                stride,
+                padding: pad,
+                input_grad: true,
+            };
+            (to_nchw(&c.forward(&to_nhwc(&xt)).unwrap()) * &r)
+                .unwrap()
+                .sum_all()
+                .unwrap()
+        };
+        let a = analytic(&w, &w_shape, &with_weight);
+        let n = numeric(&w, &w_shape, 1e-2, &|t| {
+            with_weight(t).to_scalar::<f32>().unwrap()
+        });
+        assert_close(&a, &n, 2e-3, &format!("conv weight k {k} stride {stride}"));
     }
+    // A stem on data computes no input gradient, the same weight gradient.
+    let mut p = Params::seeded(9);
+    let conv = Conv2d::new(&mut p, "c", 2, 3, 3, 2, 1).unwrap();
+    let x = Tensor::from_vec(random(&[2, 7, 7, 2], 4), (2, 7, 7, 2), &Device::Cpu).unwrap();
+    let stem = Conv2d::new(&mut Params::seeded(9), "c", 2, 3, 3, 2, 1)
+        .unwrap()
+        .on_data();
+    let xv = Var::from_tensor(&x).unwrap();
+    let g_full = conv
+        .forward(xv.as_tensor())
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    let g_stem = stem
+        .forward(xv.as_tensor())
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    assert!(g_full.get(xv.as_tensor()).is_some());
+    assert!(g_stem.get(xv.as_tensor()).is_none());
+    assert_eq!(
+        g_full
+            .get(&conv.weight)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap(),
+        g_stem
+            .get(&stem.weight)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap()
+    );
 }
 
 #[test]
