@@ -156,6 +156,14 @@ pub struct PairPatches {
     pub kept: Vec<Sample>,
 }
 
+/// One pair's costmap (row-major, rows x cols) and the speed it is for.
+struct PairCosts {
+    speed: f64,
+    rows: usize,
+    cols: usize,
+    costs: Vec<f32>,
+}
+
 /// Reads the patches of one pair that get a cost.
 pub fn pair_patches(
     net: &FusionNet,
@@ -274,15 +282,20 @@ pub fn write_costmaps(
             .collect();
         let all_costs = infer_refs(net, &kept)?;
         let mut at = 0;
-        let jobs: Vec<(&PairEntry, Option<(f64, PairPatches, &[f32])>)> = group
+        let jobs: Vec<(&PairEntry, Option<PairCosts>)> = group
             .iter()
             .zip(read)
             .map(|(p, r)| {
                 let r = r.map(|(speed, patches)| {
                     let n = patches.kept.len();
-                    let costs = &all_costs[at.min(all_costs.len())..(at + n).min(all_costs.len())];
+                    let mine = &all_costs[at.min(all_costs.len())..(at + n).min(all_costs.len())];
                     at += n;
-                    (speed, patches, costs)
+                    PairCosts {
+                        speed,
+                        rows: patches.rows,
+                        cols: patches.cols,
+                        costs: costmap_of(&patches, mine),
+                    }
                 });
                 (p, r)
             })
@@ -290,12 +303,16 @@ pub fn write_costmaps(
         let written = jobs
             .into_par_iter()
             .map(|(p, r)| -> Result<Option<(CostmapRow, usize, usize)>> {
-                let Some((speed, patches, kept_costs)) = r else {
+                let Some(PairCosts {
+                    speed,
+                    rows,
+                    cols,
+                    costs,
+                }) = r
+                else {
                     progress.pair_done();
                     return Ok(None);
                 };
-                let (rows, cols) = (patches.rows, patches.cols);
-                let costs = costmap_of(&patches, kept_costs);
                 let ir8 = read_ir(&dir.join(&p.ir8_path))?;
                 let (w, h) = (ir8.width, ir8.height);
                 let grey: Vec<u8> = ir8.counts.iter().map(|c| (*c).min(255) as u8).collect();
