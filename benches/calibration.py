@@ -3,6 +3,12 @@ perturbed by --perturb-deg / --perturb-cm in /tf_static, calibrated against the 
 errors against the truth sidecar, their distributions, the sigma coverage and the time.
 
     python3 benches/calibration.py --scenes 20 [--rgb-size 1024x768] [--bin target/release/irispath]
+        [--keep DIR [--reuse]]
+
+--reuse (with --keep) calibrates the scenes already synthesised in DIR again instead of
+writing them anew (the scenes are deterministic per seed); each scene's --json goes to
+DIR/labN.calib.json, its stderr (IRISPATH_LOG=irispath_calibrate=debug for the candidate
+basins) to DIR/labN.log.
 """
 import argparse
 import json
@@ -38,22 +44,29 @@ def main():
     ap.add_argument('--first-seed', type=int, default=1)
     ap.add_argument('--perturb-deg', type=float, default=3.0)
     ap.add_argument('--perturb-cm', type=float, default=10.0)
+    ap.add_argument('--reuse', action='store_true',
+                    help='calibrate the scenes kept in --keep again instead of synthesising them')
     a, work = parse_args(ap, 'irispath-calib-', 1)
     rows = {'rgb': [], 'ir': [], 'rgb_ir': []}
     covered = {'rgb': 0, 'ir': 0}
     times = []
     for seed in range(a.first_seed, a.first_seed + a.scenes):
         run = work / f'lab{seed}.mcap'
-        subprocess.run([a.bin, 'synth', run, '--scene', 'lab', '--seed', str(seed),
-                        '--rgb-size', a.rgb_size, '--seconds', str(a.seconds),
-                        '--perturb-deg', str(a.perturb_deg), '--perturb-cm', str(a.perturb_cm)],
-                       check=True, stdout=subprocess.DEVNULL)
+        kept = a.reuse and (work / f'lab{seed}.run.toml').exists() and \
+            (work / f'lab{seed}.truth.json').exists()
+        if not kept:
+            subprocess.run([a.bin, 'synth', run, '--scene', 'lab', '--seed', str(seed),
+                            '--rgb-size', a.rgb_size, '--seconds', str(a.seconds),
+                            '--perturb-deg', str(a.perturb_deg), '--perturb-cm', str(a.perturb_cm)],
+                           check=True, stdout=subprocess.DEVNULL)
         truth = json.loads((work / f'lab{seed}.truth.json').read_text())
         t0 = time.perf_counter()
         out = subprocess.run([a.bin, 'calibrate', work / f'lab{seed}.run.toml', '--pair', 'ir:mid360',
                               '--pair', 'rgb:mid360', '--pair', 'rgb:ir', '-o', work / f'lab{seed}.calib.yaml',
                               '--json'], check=True, capture_output=True, text=True)
         times.append(time.perf_counter() - t0)
+        (work / f'lab{seed}.calib.json').write_text(out.stdout)
+        (work / f'lab{seed}.log').write_text(out.stderr)
         doc = json.loads(out.stdout)
         line = [f'seed {seed:3d}']
         for p in doc['pairs']:
