@@ -19,8 +19,6 @@ const MIN_NORMAL_COSINE: f64 = 0.8;
 const SEARCH_EDGES: usize = 4000;
 /// Gauss-Newton damping added to the normal equations' diagonal.
 const DAMPING: f64 = 1e-6;
-/// Side of the bootstrap tiles, pixels.
-const TILE_PX: f64 = 32.0;
 /// Bootstrap resamples.
 const BOOTSTRAP_DRAWS: usize = 200;
 /// Fewest associated edges for a solve.
@@ -181,6 +179,7 @@ fn associate(
     camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     gate_px: f64,
+    tile_px: f64,
 ) -> Vec<Row> {
     let mut rows = Vec::new();
     for m in model {
@@ -212,8 +211,8 @@ fn associate(
             r,
             w,
             tile: (
-                (px.x / TILE_PX).floor() as i32,
-                (px.y / TILE_PX).floor() as i32,
+                (px.x / tile_px).floor() as i32,
+                (px.y / tile_px).floor() as i32,
             ),
         });
     }
@@ -257,7 +256,7 @@ pub fn refine(
 ) -> Option<Isometry3<f64>> {
     let mut pose = *pose;
     for _ in 0..iterations {
-        let rows = associate(model, map, camera, &pose, gate_px);
+        let rows = associate(model, map, camera, &pose, gate_px, f64::INFINITY);
         if rows.len() < MIN_CORRESPONDENCES {
             return None;
         }
@@ -283,10 +282,17 @@ pub fn support(
     pose: &Isometry3<f64>,
     gate_px: f64,
 ) -> f64 {
-    associate(model, map, camera, pose, gate_px)
+    associate(model, map, camera, pose, gate_px, f64::INFINITY)
         .iter()
         .map(|r| r.w)
         .sum()
+}
+
+/// The 6-vector delta (translation, rotation vector; camera axes) with exp(delta) b = a.
+pub fn delta_between(a: &Isometry3<f64>, b: &Isometry3<f64>) -> Vector6<f64> {
+    let d = a * b.inverse();
+    let (t, w) = (d.translation.vector, d.rotation.scaled_axis());
+    Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z)
 }
 
 /// A small deterministic generator for the bootstrap.
@@ -303,15 +309,17 @@ impl SplitMix {
 }
 
 /// Residual and uncertainty at `pose`: the weighted RMS and a bootstrap over image tiles of
-/// the Gauss-Newton step (tiles keep the correlation of points along one edge together).
+/// `tile_px` of the Gauss-Newton step (tiles keep the correlation of points along one edge,
+/// and of the edges of one object, together).
 pub fn assess(
     model: &[ModelEdge],
     map: &EdgeMap,
     camera: &Projector<'_>,
     pose: &Isometry3<f64>,
     gate_px: f64,
+    tile_px: f64,
 ) -> Option<Alignment> {
-    let rows = associate(model, map, camera, pose, gate_px);
+    let rows = associate(model, map, camera, pose, gate_px, tile_px);
     if rows.len() < MIN_CORRESPONDENCES {
         return None;
     }

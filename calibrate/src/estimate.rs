@@ -1,14 +1,16 @@
 //! One camera-LiDAR pair: from the guess to the estimate, re-rendering the cloud at each
 //! estimate, and the uncertainty of the result.
 
-use crate::align::{assess, grid_basins, grid_search, refine, support, Alignment, SearchGrid};
+use crate::align::{
+    assess, delta_between, grid_basins, grid_search, refine, support, Alignment, SearchGrid,
+};
 use crate::edges::{edge_map, EdgeMap};
 use crate::image::Gray;
 use crate::input::LidarPoint;
 use crate::projector::Projector;
 use crate::render::{cell_scale, render};
 use irispath_calib::CameraModel;
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Matrix6};
 
 /// Projected LiDAR points per rendered cell.
 const POINTS_PER_CELL: f64 = 1.5;
@@ -28,6 +30,12 @@ const ITERATIONS: usize = 6;
 const BASINS: usize = 3;
 /// Least separation of two candidate basins, degrees.
 const BASINS_APART_DEG: f64 = 1.5;
+/// Side of the bootstrap tiles, a share of the image width (an object's edges move together).
+const BOOTSTRAP_TILE_SHARE: f64 = 0.2;
+/// The change of the estimate over the last level, in sigmas of its bias term.
+const LAST_LEVEL_CHANGE_SIGMAS: f64 = 0.5;
+/// Rival basins with at least this share of the chosen one's support count in its sigma.
+const RIVAL_SUPPORT_SHARE: f64 = 0.5;
 
 /// What the estimation of one pair needs.
 pub struct PairInput<'a> {
@@ -98,7 +106,7 @@ pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
     };
     // Each candidate basin through the first level; the one with the most support goes on.
     let (gate0, map0) = level(GATES_DEG[0]);
-    let mut best: Option<(f64, Isometry3<f64>)> = None;
+    let mut basins: Vec<(f64, Isometry3<f64>)> = Vec::new();
     for start in grid_basins(
         &model,
         &coarse,
@@ -118,17 +126,48 @@ pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
             from_guess_deg = (pose * input.guess.inverse()).rotation.angle().to_degrees(),
             "candidate basin"
         );
-        if best.is_none_or(|(b, _)| s > b) {
-            best = Some((s, pose));
-        }
+        basins.push((s, pose));
     }
-    let mut pose = best.ok_or(EstimateFailure::Lost)?.1;
+    // The most support goes on; ties in search order.
+    let (best_support, chosen) = basins
+        .iter()
+        .copied()
+        .reduce(|b, c| if c.0 > b.0 { c } else { b })
+        .ok_or(EstimateFailure::Lost)?;
+    let mut pose = chosen;
     let (mut last_gate, mut map) = (gate0, map0);
+    let mut before_last = pose;
     for gate_deg in &GATES_DEG[1..] {
         let (gate, m) = level(*gate_deg);
+        before_last = pose;
         pose = run_level(pose, gate, &m).ok_or(EstimateFailure::Lost)?;
         (last_gate, map) = (gate, m);
     }
     let model = model_at(&pose, edges);
-    assess(&model, &map, camera, &pose, last_gate).ok_or(EstimateFailure::Lost)
+    let tile_px = BOOTSTRAP_TILE_SHARE * f64::from(input.camera.width);
+    let mut alignment =
+        assess(&model, &map, camera, &pose, last_gate, tile_px).ok_or(EstimateFailure::Lost)?;
+    alignment.covariance += bias_covariance(&pose, &before_last, &chosen, best_support, &basins);
+    Ok(alignment)
+}
+
+/// What the tile bootstrap cannot see: how far the last level still moved the estimate (the
+/// fit depends on the gate and blur), and the rival basins that the edges support nearly as
+/// well as the chosen one (each as far from it as it ended the first level).
+fn bias_covariance(
+    pose: &Isometry3<f64>,
+    before_last: &Isometry3<f64>,
+    chosen: &Isometry3<f64>,
+    best_support: f64,
+    basins: &[(f64, Isometry3<f64>)],
+) -> Matrix6<f64> {
+    let moved = delta_between(pose, before_last) / LAST_LEVEL_CHANGE_SIGMAS;
+    let mut c = moved * moved.transpose();
+    for (s, rival) in basins {
+        if *s >= RIVAL_SUPPORT_SHARE * best_support && *s < best_support {
+            let d = delta_between(rival, chosen);
+            c += d * d.transpose();
+        }
+    }
+    c
 }
