@@ -102,7 +102,9 @@ fn seeded_lab_scenes_calibrate_within_tolerance() {
                 p.camera.name()
             );
             assert!(p.residual_px < 1.5, "{}", p.residual_px);
-            assert!(p.sigma_t_m().iter().all(|s| *s > 0.0 && *s < 0.05));
+            // The sigmas carry the rival basins' distance where the edges support one nearly
+            // as well (tens of centimetres when that one is far): positive and bounded only.
+            assert!(p.sigma_t_m().iter().all(|s| *s > 0.0 && *s < 0.5));
         }
         let (t, r) = error(
             &out.rgb_from_ir.expect("rgb from ir"),
