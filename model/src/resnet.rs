@@ -76,8 +76,7 @@ impl ResNet18 {
     /// An encoder of `channels` input channels and a stem of `width` channels whose keys
     /// start with `name.`.
     pub fn new(p: &mut Params, name: &str, channels: usize, width: usize) -> Result<ResNet18> {
-        let conv1 =
-            Conv2d::new(p, &format!("{name}.conv1"), channels, width, 7, 2, 3)?.on_data();
+        let conv1 = Conv2d::new(p, &format!("{name}.conv1"), channels, width, 7, 2, 3)?.on_data();
         let bn1 = batch_norm(p, &format!("{name}.bn1"), width)?;
         let mut blocks = Vec::new();
         let mut cin = width;
