@@ -90,12 +90,15 @@ fn json_overlays_and_a_yaml_the_run_can_use() {
         assert_eq!(p["lidar"], "mid360");
         let t = matrix(&p["T"]);
         assert_eq!(t[3], [0.0, 0.0, 0.0, 1.0]);
-        for key in ["sigma_t_m", "sigma_r_deg"] {
+        // A sigma carries the distance of rival basins the edges support nearly as well: at
+        // most the extent of the search (rotation +-6 deg about x and y, +-3 about z; the
+        // translation moves with it), far below these bounds.
+        for (key, most) in [("sigma_t_m", 0.5), ("sigma_r_deg", 20.0)] {
             let s = p[key].as_array().expect("sigmas");
             assert_eq!(s.len(), 3);
             assert!(
                 s.iter()
-                    .all(|v| v.as_f64().is_some_and(|x| x > 0.0 && x < 1.0)),
+                    .all(|v| v.as_f64().is_some_and(|x| x > 0.0 && x < most)),
                 "{key}: {s:?}"
             );
         }

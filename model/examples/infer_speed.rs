@@ -2,34 +2,15 @@
 //!   RAYON_NUM_THREADS=2 cargo run --release -p irispath-model --example infer_speed -- [BATCH] [PATCH_PX] [BATCHES] [VARIANT]
 //! Prints seconds per batch and patches per second (the first batch, which allocates, is left out).
 
-use irispath_model::{train::build, ArchOptions, Sample, Variant};
-use rand::{Rng, SeedableRng};
+mod common;
+
+use irispath_model::{train::build, ArchOptions, Sample};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     irispath_model::threads::quiet_candle_pool();
-    let args: Vec<String> = std::env::args().collect();
-    let batch: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(16);
-    let px: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(64);
-    let batches: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(8);
-    let variant = match args.get(4).map(String::as_str) {
-        Some("rgb") => Variant::Rgb,
-        Some("ir") => Variant::Ir,
-        _ => Variant::Fusion,
-    };
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let samples: Vec<Sample> = (0..batch)
-        .map(|i| Sample {
-            rgb: (0..3 * px * px)
-                .map(|_| rng.random_range(0.0..255.0))
-                .collect(),
-            ir: (0..px * px)
-                .map(|_| rng.random_range(20000.0..30000.0))
-                .collect(),
-            speed_mps: rng.random_range(0.0..2.0),
-            cost: rng.random_range(0.0..1.0),
-            stamp_ns: i as i64,
-        })
-        .collect();
+    let setup = common::Setup::from_args(8);
+    let (batch, px, batches, variant) = (setup.batch, setup.px, setup.count, setup.variant);
+    let samples = setup.samples();
     let arch = ArchOptions {
         variant,
         patch_px: px,
