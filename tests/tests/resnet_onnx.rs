@@ -69,8 +69,8 @@ fn assert_agrees(what: &str, v: &Value) {
 }
 
 /// The normalised inputs and the features of both encoders of `net`, written as .npy.
-fn features(net: &irispath_model::FusionNet, dir: &Path) {
-    let refs: Vec<&Sample> = SAMPLES.get_or_init(samples).iter().collect();
+fn features(net: &irispath_model::FusionNet, samples: &[Sample], dir: &Path) {
+    let refs: Vec<&Sample> = samples.iter().collect();
     let b =
         irispath_model::sample::batch(&refs, &net.config.normalisation, PATCH_PX).expect("batch");
     let n = &net.config.normalisation;
@@ -90,8 +90,6 @@ fn features(net: &irispath_model::FusionNet, dir: &Path) {
     write_npy(&dir.join("ir_features.npy"), &f_ir.expect("ir encoder"));
 }
 
-static SAMPLES: std::sync::OnceLock<Vec<Sample>> = std::sync::OnceLock::new();
-
 #[test]
 fn the_encoders_and_init_agree_with_an_independent_resnet18_graph_in_onnx_runtime() {
     let dir = tempfile::tempdir().expect("tmp");
@@ -107,10 +105,10 @@ fn the_encoders_and_init_agree_with_an_independent_resnet18_graph_in_onnx_runtim
         patch_px: PATCH_PX,
         ..ArchOptions::default()
     };
+    let patches = samples();
     let (net, params) =
-        irispath_model::train::build(&arch, SAMPLES.get_or_init(samples), Some(source))
-            .expect("network");
-    features(&net, d);
+        irispath_model::train::build(&arch, &patches, Some(source)).expect("network");
+    features(&net, &patches, d);
     // --init: the torchvision file itself, the IR conv1 the mean of the RGB channels.
     for (prefix, channels, input, feats) in [
         ("", 3, "rgb_in.npy", "rgb_features.npy"),

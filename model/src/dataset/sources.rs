@@ -44,13 +44,13 @@ fn partitions(dir: &Path) -> Result<Vec<String>> {
 
 /// The runs of the data folder `dir`.
 pub fn sources(dir: &Path) -> Result<Vec<DataSource>> {
-    let (pairs, labels) = (dir.join("pairs"), dir.join("labels.parquet"));
-    if pairs.join("pairs.parquet").is_file() || labels.is_file() {
-        return Ok(vec![DataSource {
-            pairs_table: pairs.join("pairs.parquet"),
-            pairs_dir: pairs,
-            labels_table: labels,
-        }]);
+    let folder = DataSource {
+        pairs_dir: dir.join("pairs"),
+        pairs_table: dir.join("pairs").join("pairs.parquet"),
+        labels_table: dir.join("labels.parquet"),
+    };
+    if folder.pairs_table.is_file() || folder.labels_table.is_file() {
+        return Ok(vec![folder]);
     }
     // A release's bag folder holds data/.
     let data = if dir.join("data").join("pairs").is_dir() {
@@ -61,11 +61,7 @@ pub fn sources(dir: &Path) -> Result<Vec<DataSource>> {
     let ids = partitions(&data.join("pairs"))?;
     if ids.is_empty() {
         // Neither layout: the plain one's names in the error.
-        return Ok(vec![DataSource {
-            pairs_table: pairs.join("pairs.parquet"),
-            pairs_dir: pairs,
-            labels_table: labels,
-        }]);
+        return Ok(vec![folder]);
     }
     ids.into_iter()
         .map(|id| {
