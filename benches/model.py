@@ -2,7 +2,8 @@
 """Benchmark of the model (issue 10): training samples per second and seconds per epoch for the
 fusion variant at 64 px on 2 threads, and the `costmap` command as a whole (start-up and image
 I/O included) against ONNX Runtime's inference alone on the exported model, same patches, 2
-threads. Run with the peer venv's Python (it imports onnxruntime):
+threads (ONNX Runtime at batch 16 and 64, the faster taken). Run with the peer venv's Python (it
+imports onnxruntime):
 
     target/peers/venv/bin/python benches/model.py [--irispath target/release/irispath] [--seconds 8] [--epochs 2]
 """
@@ -65,15 +66,20 @@ def main():
         sess = ort.InferenceSession(str(t / 'model.onnx'), o, providers=['CPUExecutionProvider'])
         x = patches(data, t / 'cm')
         n = len(x['speed'])
-        t0 = time.perf_counter()
-        for k in range(0, n, 16):
-            sess.run(['cost'], {name: v[k:k + 16] for name, v in x.items()})
-        ort_s = time.perf_counter() - t0
+        # ONNX Runtime at both batch sizes (16, and `costmap`'s 64): the faster one is the peer.
+        ort_by_batch = {}
+        for batch in (16, 64):
+            t0 = time.perf_counter()
+            for k in range(0, n, batch):
+                sess.run(['cost'], {name: v[k:k + batch] for name, v in x.items()})
+            ort_by_batch[batch] = round(time.perf_counter() - t0, 2)
+        ort_s = min(ort_by_batch.values())
     print(json.dumps({
         'train_samples': rep['train_samples'], 'val_samples': rep['val_samples'],
         'epoch_seconds': [round(e['seconds'], 2) for e in rep['epochs']],
         'train_samples_per_second': round(rep['samples_per_second'], 2),
         'costmap_patches': n, 'costmap_seconds': round(costmap_s, 2),
+        'onnxruntime_seconds_by_batch': ort_by_batch,
         'onnxruntime_seconds': round(ort_s, 2), 'costmap_vs_onnxruntime': round(ort_s / costmap_s, 3),
     }))
 

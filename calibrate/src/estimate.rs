@@ -8,7 +8,7 @@ use crate::edges::{edge_map, EdgeMap};
 use crate::image::Gray;
 use crate::input::LidarPoint;
 use crate::projector::Projector;
-use crate::render::{cell_scale, render};
+use crate::render::{cell_scale, render, ModelEdge};
 use irispath_calib::CameraModel;
 use nalgebra::{Isometry3, Matrix6};
 
@@ -59,23 +59,100 @@ pub enum EstimateFailure {
     Lost,
 }
 
-/// Estimates x_camera = T x_lidar.
+/// The candidate basins of one pair after the first refinement level, with what the later
+/// levels need.
+pub struct Basins {
+    /// (support at the first level, pose) per candidate, in search order.
+    pub candidates: Vec<(f64, Isometry3<f64>)>,
+    /// Rendered cells per image pixel.
+    pub scale: f64,
+}
+
+impl Basins {
+    /// The index of the candidate with the most support; ties in search order.
+    pub fn most_supported(&self) -> Option<usize> {
+        let mut best: Option<usize> = None;
+        for (i, (s, _)) in self.candidates.iter().enumerate() {
+            if best.is_none_or(|b| *s > self.candidates[b].0) {
+                best = Some(i);
+            }
+        }
+        best
+    }
+}
+
+/// How one pair is aligned: the camera, its image's normalised copy and the levels' settings.
+struct Setup<'a> {
+    input: &'a PairInput<'a>,
+    camera: Projector<'a>,
+    image: Gray,
+    px_per_deg: f64,
+}
+
+impl<'a> Setup<'a> {
+    fn new(input: &'a PairInput<'a>) -> Setup<'a> {
+        Setup {
+            input,
+            camera: Projector::new(input.camera),
+            image: input.image.normalised(0.01, 0.99),
+            px_per_deg: input.camera.fx.to_radians(),
+        }
+    }
+
+    fn model_at(&self, pose: &Isometry3<f64>, scale: f64) -> Vec<ModelEdge> {
+        let (points, edges) = (self.input.points, self.input.reflectivity_edges);
+        render(points, &self.camera, pose, scale).edges(points, pose, edges)
+    }
+
+    /// The association gate (pixels) and edge map of a level.
+    fn level(&self, gate_deg: f64) -> (f64, EdgeMap) {
+        let gate = (gate_deg * self.px_per_deg).max(MIN_GATE_PX);
+        let sigma = (gate / 3.0).max(0.8);
+        (
+            gate,
+            edge_map(&self.image, sigma, (2.0 * gate).ceil() as usize + 1),
+        )
+    }
+
+    fn run_level(
+        &self,
+        pose: Isometry3<f64>,
+        gate: f64,
+        map: &EdgeMap,
+        scale: f64,
+    ) -> Option<Isometry3<f64>> {
+        let mut pose = pose;
+        for _ in 0..RENDERS_PER_LEVEL {
+            let model = self.model_at(&pose, scale);
+            pose = refine(&model, map, &self.camera, &pose, gate, ITERATIONS)?;
+        }
+        Some(pose)
+    }
+}
+
+/// Estimates x_camera = T x_lidar, the basin chosen by its own support.
 pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
-    let camera = &Projector::new(input.camera);
-    let image = input.image.normalised(0.01, 0.99);
-    let px_per_deg = input.camera.fx.to_radians();
+    let b = basins(input)?;
+    let chosen = b.most_supported().ok_or(EstimateFailure::Lost)?;
+    finish(input, &b, chosen)
+}
+
+/// The coarse rotation search and each of its best basins through the first level.
+pub fn basins(input: &PairInput<'_>) -> Result<Basins, EstimateFailure> {
+    let setup = Setup::new(input);
+    let camera = &setup.camera;
     let scale = cell_scale(input.points, camera, &input.guess, POINTS_PER_CELL);
-    let model_at = |pose: &Isometry3<f64>, reflectivity: bool| {
-        render(input.points, camera, pose, scale).edges(input.points, pose, reflectivity)
-    };
-    let edges = input.reflectivity_edges;
-    let model = model_at(&input.guess, edges);
+    let model = setup.model_at(&input.guess, scale);
     if model.len() < 50 {
         return Err(EstimateFailure::NoStructure(model.len()));
     }
     // Coarse: the rotation basins on a blurred image.
-    let coarse_sigma = (0.5 * px_per_deg).max(1.5);
-    let coarse = edge_map(&image, coarse_sigma, (4.0 * coarse_sigma).ceil() as usize);
+    let coarse_sigma = (0.5 * setup.px_per_deg).max(1.5);
+    let coarse = edge_map(
+        &setup.image,
+        coarse_sigma,
+        (4.0 * coarse_sigma).ceil() as usize,
+    );
     let wide = SearchGrid {
         half_deg: SEARCH_HALF_DEG,
         half_roll_deg: SEARCH_ROLL_DEG,
@@ -88,25 +165,8 @@ pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
         step_deg: 0.25,
         sigma_px: coarse_sigma * 0.6,
     };
-    let level = |gate_deg: f64| {
-        let gate = (gate_deg * px_per_deg).max(MIN_GATE_PX);
-        let sigma = (gate / 3.0).max(0.8);
-        (
-            gate,
-            edge_map(&image, sigma, (2.0 * gate).ceil() as usize + 1),
-        )
-    };
-    let run_level = |pose: Isometry3<f64>, gate: f64, map: &EdgeMap| {
-        let mut pose = pose;
-        for _ in 0..RENDERS_PER_LEVEL {
-            let model = model_at(&pose, edges);
-            pose = refine(&model, map, camera, &pose, gate, ITERATIONS)?;
-        }
-        Some(pose)
-    };
-    // Each candidate basin through the first level; the one with the most support goes on.
-    let (gate0, map0) = level(GATES_DEG[0]);
-    let mut basins: Vec<(f64, Isometry3<f64>)> = Vec::new();
+    let (gate0, map0) = setup.level(GATES_DEG[0]);
+    let mut candidates = Vec::new();
     for start in grid_basins(
         &model,
         &coarse,
@@ -117,37 +177,44 @@ pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
         BASINS_APART_DEG,
     ) {
         let start = grid_search(&model, &coarse, camera, &start, &fine);
-        let Some(pose) = run_level(start, gate0, &map0) else {
+        let Some(pose) = setup.run_level(start, gate0, &map0, scale) else {
             continue;
         };
-        let s = support(&model_at(&pose, edges), &map0, camera, &pose, gate0);
-        tracing::debug!(
-            support = s,
-            from_guess_deg = (pose * input.guess.inverse()).rotation.angle().to_degrees(),
-            "candidate basin"
-        );
-        basins.push((s, pose));
+        let s = support(&setup.model_at(&pose, scale), &map0, camera, &pose, gate0);
+        candidates.push((s, pose));
     }
-    // The most support goes on; ties in search order.
-    let (best_support, chosen) = basins
-        .iter()
-        .copied()
-        .reduce(|b, c| if c.0 > b.0 { c } else { b })
-        .ok_or(EstimateFailure::Lost)?;
-    let mut pose = chosen;
-    let (mut last_gate, mut map) = (gate0, map0);
+    if candidates.is_empty() {
+        return Err(EstimateFailure::Lost);
+    }
+    Ok(Basins { candidates, scale })
+}
+
+/// The later levels from candidate `chosen` of `basins`, and the uncertainty.
+pub fn finish(
+    input: &PairInput<'_>,
+    basins: &Basins,
+    chosen: usize,
+) -> Result<Alignment, EstimateFailure> {
+    let setup = Setup::new(input);
+    let scale = basins.scale;
+    let &(_, start) = basins.candidates.get(chosen).ok_or(EstimateFailure::Lost)?;
+    let mut pose = start;
     let mut before_last = pose;
+    let mut last = None;
     for gate_deg in &GATES_DEG[1..] {
-        let (gate, m) = level(*gate_deg);
+        let (gate, m) = setup.level(*gate_deg);
         before_last = pose;
-        pose = run_level(pose, gate, &m).ok_or(EstimateFailure::Lost)?;
-        (last_gate, map) = (gate, m);
+        pose = setup
+            .run_level(pose, gate, &m, scale)
+            .ok_or(EstimateFailure::Lost)?;
+        last = Some((gate, m));
     }
-    let model = model_at(&pose, edges);
+    let (last_gate, map) = last.ok_or(EstimateFailure::Lost)?;
+    let model = setup.model_at(&pose, scale);
     let tile_px = BOOTSTRAP_TILE_SHARE * f64::from(input.camera.width);
-    let mut alignment =
-        assess(&model, &map, camera, &pose, last_gate, tile_px).ok_or(EstimateFailure::Lost)?;
-    alignment.covariance += bias_covariance(&pose, &before_last, &chosen, best_support, &basins);
+    let mut alignment = assess(&model, &map, &setup.camera, &pose, last_gate, tile_px)
+        .ok_or(EstimateFailure::Lost)?;
+    alignment.covariance += bias_covariance(&pose, &before_last, chosen, &basins.candidates);
     Ok(alignment)
 }
 
@@ -157,15 +224,15 @@ pub fn estimate(input: &PairInput<'_>) -> Result<Alignment, EstimateFailure> {
 fn bias_covariance(
     pose: &Isometry3<f64>,
     before_last: &Isometry3<f64>,
-    chosen: &Isometry3<f64>,
-    best_support: f64,
+    chosen: usize,
     basins: &[(f64, Isometry3<f64>)],
 ) -> Matrix6<f64> {
     let moved = delta_between(pose, before_last) / LAST_LEVEL_CHANGE_SIGMAS;
     let mut c = moved * moved.transpose();
-    for (s, rival) in basins {
-        if *s >= RIVAL_SUPPORT_SHARE * best_support && *s < best_support {
-            let d = delta_between(rival, chosen);
+    let (chosen_support, start) = basins[chosen];
+    for (i, (s, rival)) in basins.iter().enumerate() {
+        if i != chosen && *s >= RIVAL_SUPPORT_SHARE * chosen_support {
+            let d = delta_between(rival, &start);
             c += d * d.transpose();
         }
     }

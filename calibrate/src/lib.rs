@@ -8,8 +8,10 @@
 //! frame: a rotation grid search on a chamfer score, then Gauss-Newton on point-to-edge
 //! distances with Tukey weights over shrinking gates, re-rendering at every estimate. Whole
 //! edges and visibility are used, no descriptors: thermal and LiDAR reflectivity share no
-//! texture. RGB from IR is composed through the LiDAR. The uncertainty comes from a tile
-//! bootstrap of the final linearisation.
+//! texture. RGB from IR is composed through the LiDAR; where both cameras are calibrated
+//! against one LiDAR, their candidate basins are chosen together, by how well the two images'
+//! edges coincide at the LiDAR points both see ([`joint`]) as well as by each one's support.
+//! The uncertainty comes from a tile bootstrap of the final linearisation.
 #![deny(missing_docs)]
 
 pub mod align;
@@ -18,6 +20,7 @@ mod error;
 pub mod estimate;
 pub mod image;
 pub mod input;
+pub mod joint;
 pub mod outcome;
 pub mod overlay;
 pub mod pair;
@@ -30,7 +33,7 @@ pub use outcome::{change, CalibrationOutcome, Change, PairEstimate};
 pub use pair::{CameraRole, LidarRole, Pair, PairSpec};
 pub use still::Segment;
 
-use estimate::{estimate, EstimateFailure, PairInput};
+use estimate::{basins, finish, Basins, EstimateFailure, PairInput};
 use irispath_converters::run::{load_calibration, role_frames};
 use irispath_converters::Run;
 use irispath_ingest::role::SensorRole;
@@ -91,6 +94,90 @@ fn camera_pairs(opts: &CalibrateOptions) -> Result<(Vec<Pair>, bool), CalibrateE
         });
     }
     Ok((pairs, rgb_ir))
+}
+
+/// The error of a pair whose estimation failed.
+fn failure(p: &Pair, f: EstimateFailure) -> CalibrateError {
+    let what = match f {
+        EstimateFailure::NoStructure(n) => format!(
+            "only {n} LiDAR edge points in view at the guess: the still segment needs structure \
+             (objects with depth edges) in front of the camera"
+        ),
+        EstimateFailure::Lost => {
+            "the alignment lost its edges (too little structure, or the guess is too far off)"
+                .to_owned()
+        }
+    };
+    CalibrateError::Degenerate {
+        camera: p.camera.name(),
+        lidar: p.lidar.name(),
+        what,
+    }
+}
+
+/// A pose as the 12 numbers of its 3x4 matrix, row by row (for the debug log).
+fn pose_text(t: &nalgebra::Isometry3<f64>) -> String {
+    let m = t.to_homogeneous();
+    (0..3)
+        .flat_map(|r| (0..4).map(move |c| (r, c)))
+        .map(|(r, c)| format!("{:.6}", m[(r, c)]))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// A staged pair: the pair, camera and LiDAR frames, camera model, guess, candidate basins.
+type Staged<'a> = (
+    Pair,
+    String,
+    String,
+    &'a irispath_calib::CameraModel,
+    nalgebra::Isometry3<f64>,
+    Basins,
+);
+
+/// The basin each staged pair goes on with: where an IR and an RGB pair share a LiDAR, the
+/// combination that best agrees across the two cameras as well as with the LiDAR
+/// ([`joint::choose`]); otherwise each pair's most supported one.
+fn choose_basins(
+    staged: &[Staged<'_>],
+    images: &BTreeMap<CameraRole, (image::Gray, usize)>,
+    clouds: &BTreeMap<LidarRole, (Vec<input::LidarPoint>, usize)>,
+) -> Vec<usize> {
+    let mut chosen: Vec<usize> = staged
+        .iter()
+        .map(|s| s.5.most_supported().unwrap_or(0))
+        .collect();
+    let at = |c: CameraRole| staged.iter().position(|s| s.0.camera == c);
+    let (Some(i), Some(r)) = (at(CameraRole::Ir), at(CameraRole::Rgb)) else {
+        return chosen;
+    };
+    let (ir, rgb) = (&staged[i], &staged[r]);
+    let (Some((ir_img, _)), Some((rgb_img, _)), Some((points, _))) = (
+        images.get(&CameraRole::Ir),
+        images.get(&CameraRole::Rgb),
+        clouds.get(&ir.0.lidar),
+    ) else {
+        return chosen;
+    };
+    if ir.0.lidar != rgb.0.lidar {
+        return chosen;
+    }
+    let view = |img: &image::Gray, camera| {
+        joint::View::new(
+            &img.normalised(0.01, 0.99),
+            projector::Projector::new(camera),
+            joint::BLUR_DEG,
+        )
+    };
+    let (ir_view, rgb_view) = (view(ir_img, ir.3), view(rgb_img, rgb.3));
+    let (ci, cr) = joint::choose(
+        (&ir_view, &ir.5.candidates, ir.5.scale),
+        (&rgb_view, &rgb.5.candidates, rgb.5.scale),
+        points,
+    );
+    chosen[i] = ci;
+    chosen[r] = cr;
+    chosen
 }
 
 /// The UTC date of a stamp, `YYYY-MM-DD`.
@@ -154,18 +241,19 @@ pub fn calibrate(
     }
     step();
     let mut images: BTreeMap<CameraRole, (image::Gray, usize)> = BTreeMap::new();
-    let mut estimates = Vec::new();
+    // Each pair's candidate basins first, so that the IR and RGB ones can be chosen together.
+    let mut staged = Vec::new();
     for p in &pairs {
         if let std::collections::btree_map::Entry::Vacant(slot) = images.entry(p.camera) {
             slot.insert(input::mean_frame(run, p.camera.role(), &segment)?);
         }
         step();
-        let (img, n_frames) = &images[&p.camera];
         let (cf, lf) = (frame_of(p.camera.role())?, frame_of(p.lidar.role())?);
         let camera = cal
             .cameras
             .get(&cf)
             .ok_or_else(|| missing(format!("no camera model for frame `{cf}`")))?;
+        let img = &images[&p.camera].0;
         if camera.width as usize != img.width || camera.height as usize != img.height {
             return Err(missing(format!(
                 "a {}x{} camera model for `{cf}`, but its images are {}x{}",
@@ -176,29 +264,38 @@ pub fn calibrate(
             .graph
             .pose(&lf, &cf)
             .map_err(|e| missing(format!("no transform between `{lf}` and `{cf}` ({e})")))?;
-        let (points, scans) = &clouds[&p.lidar];
-        let degenerate = |what: String| CalibrateError::Degenerate {
-            camera: p.camera.name(),
-            lidar: p.lidar.name(),
-            what,
+        let input = PairInput {
+            image: img,
+            camera,
+            points: &clouds[&p.lidar].0,
+            guess,
+            reflectivity_edges: p.camera == CameraRole::Rgb,
         };
-        let a = estimate(&PairInput {
+        let b = basins(&input).map_err(|f| failure(p, f))?;
+        for (i, (s, pose)) in b.candidates.iter().enumerate() {
+            tracing::debug!(
+                camera = p.camera.name(),
+                candidate = i,
+                support = s,
+                pose = %pose_text(pose),
+                "candidate basin"
+            );
+        }
+        staged.push((*p, cf, lf, camera, guess, b));
+    }
+    let chosen = choose_basins(&staged, &images, &clouds);
+    let mut estimates = Vec::new();
+    for ((p, cf, lf, camera, guess, b), chosen) in staged.into_iter().zip(chosen) {
+        let (img, n_frames) = &images[&p.camera];
+        let (points, scans) = &clouds[&p.lidar];
+        let input = PairInput {
             image: img,
             camera,
             points,
             guess,
             reflectivity_edges: p.camera == CameraRole::Rgb,
-        })
-        .map_err(|f| match f {
-            EstimateFailure::NoStructure(n) => degenerate(format!(
-                "only {n} LiDAR edge points in view at the guess: the still segment needs structure \
-                 (objects with depth edges) in front of the camera"
-            )),
-            EstimateFailure::Lost => degenerate(
-                "the alignment lost its edges (too little structure, or the guess is too far off)"
-                    .to_owned(),
-            ),
-        })?;
+        };
+        let a = finish(&input, &b, chosen).map_err(|f| failure(&p, f))?;
         tracing::info!(
             camera = p.camera.name(),
             lidar = p.lidar.name(),

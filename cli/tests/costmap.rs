@@ -31,29 +31,44 @@ fn fixture() -> &'static Fixture {
             dir: tempfile::tempdir().expect("tmp"),
         };
         data_folder(&f.data(), 4.0, false);
-        ok(&[
-            "train".as_ref(),
-            f.data().as_os_str(),
-            "-o".as_ref(),
-            f.model().as_os_str(),
-            "--patch-px".as_ref(),
-            "32".as_ref(),
-            "--fourier-m".as_ref(),
-            "4".as_ref(),
-            "--epochs".as_ref(),
-            "1".as_ref(),
-            "--batch".as_ref(),
-            "4".as_ref(),
-            "--val-fraction".as_ref(),
-            "0".as_ref(),
-        ]);
+        train(&f.data(), &f.model(), &[]);
         f
     })
 }
 
+/// `train` on `data` into `model`: one epoch at 32 px, every sample training; `extra` appended.
+fn train(data: &Path, model: &Path, extra: &[&str]) {
+    let mut args: Vec<&OsStr> = vec![
+        "train".as_ref(),
+        data.as_os_str(),
+        "-o".as_ref(),
+        model.as_os_str(),
+        "--patch-px".as_ref(),
+        "32".as_ref(),
+        "--fourier-m".as_ref(),
+        "4".as_ref(),
+        "--epochs".as_ref(),
+        "1".as_ref(),
+        "--batch".as_ref(),
+        "4".as_ref(),
+        "--val-fraction".as_ref(),
+        "0".as_ref(),
+    ];
+    args.extend(extra.iter().map(OsStr::new));
+    ok(&args);
+}
+
 fn costmap(out: &Path, extra: &[&str]) -> String {
-    let f = fixture();
-    let (data, model) = (f.data(), f.model());
+    costmap_with(&fixture().model(), out, extra)
+}
+
+/// `costmap` of the fixture's data with `model` into `out` (stride 16), `extra` appended.
+fn costmap_with(model: &Path, out: &Path, extra: &[&str]) -> String {
+    costmap_of(&fixture().data(), model, out, extra)
+}
+
+/// `costmap` of `data` with `model` into `out` (stride 16), `extra` appended.
+fn costmap_of(data: &Path, model: &Path, out: &Path, extra: &[&str]) -> String {
     let mut args: Vec<&OsStr> = vec![
         "costmap".as_ref(),
         data.as_os_str(),
@@ -175,18 +190,16 @@ fn costmap_names_what_is_missing() {
     assert!(err.contains("config.json"), "{err}");
 }
 
-/// ONNX Runtime runs the exported graph on the patches of every costmap: the costs agree with
-/// `costmap` within 1e-4.
-#[test]
-fn the_onnx_export_gives_the_costmaps_costs_in_onnx_runtime() {
+/// `costmap` with `model` into `out`, the model exported and run by ONNX Runtime on the patches
+/// of every costmap (tests/peers/onnx_check.py): its report.
+fn onnx_against_costmap(model: &Path, out: &Path) -> Value {
     let f = fixture();
-    let out = f.dir.path().join("costmaps-onnx");
-    costmap(&out, &[]);
-    let onnx = f.dir.path().join("model.onnx");
+    costmap_with(model, out, &[]);
+    let onnx = out.with_extension("onnx");
     ok(&[
         "model".as_ref(),
         "export".as_ref(),
-        f.model().as_os_str(),
+        model.as_os_str(),
         "-o".as_ref(),
         onnx.as_os_str(),
     ]);
@@ -195,7 +208,7 @@ fn the_onnx_export_gives_the_costmaps_costs_in_onnx_runtime() {
         .arg(script)
         .arg(&onnx)
         .arg(f.data().join("pairs"))
-        .arg(&out)
+        .arg(out)
         .output()
         .expect("python");
     assert!(
@@ -205,17 +218,116 @@ fn the_onnx_export_gives_the_costmaps_costs_in_onnx_runtime() {
     );
     let v: Value = serde_json::from_slice(&o.stdout).expect("json");
     eprintln!(
-        "onnxruntime vs costmap: {} patches, max abs diff {}, max rel diff {}",
-        v["compared"], v["max_abs_diff"], v["max_rel_diff"]
+        "{}: onnxruntime vs costmap: {} patches, max abs diff {}, max rel diff {}",
+        model.display(),
+        v["compared"],
+        v["max_abs_diff"],
+        v["max_rel_diff"]
     );
+    assert!(v["compared"].as_u64().expect("compared") > 0);
+    let worst = v["max_abs_diff"].as_f64().expect("diff");
+    assert!(worst <= 1e-4, "max abs difference {worst}");
+    v
+}
+
+/// ONNX Runtime runs the exported graph on the patches of every costmap: the costs agree with
+/// `costmap` within 1e-4.
+#[test]
+fn the_onnx_export_gives_the_costmaps_costs_in_onnx_runtime() {
+    let f = fixture();
+    let v = onnx_against_costmap(&f.model(), &f.dir.path().join("costmaps-onnx"));
     assert_eq!(v["inputs"]["rgb"], serde_json::json!(["N", 3, 32, 32]));
     assert_eq!(v["inputs"]["ir"], serde_json::json!(["N", 1, 32, 32]));
     assert_eq!(v["inputs"]["speed"], serde_json::json!(["N", 1]));
     assert_eq!(v["outputs"]["cost"], serde_json::json!(["N", 1]));
-    assert!(v["compared"].as_u64().expect("compared") > 0);
-    let worst = v["max_abs_diff"].as_f64().expect("diff");
-    assert!(worst <= 1e-4, "max abs difference {worst}");
     let names = v["initializers"].as_array().expect("names");
     assert!(names.iter().any(|n| n == "rgb.layer1.0.conv1.weight"));
     assert!(names.iter().any(|n| n == "ir.bn1.running_var"));
+}
+
+/// The fixture's model centres each IR patch (the default), inside the ONNX graph too; one
+/// trained with `--ir-norm absolute` keeps the counts' level, and its graph agrees as well.
+#[test]
+fn both_ir_normalisations_export_what_costmap_computes() {
+    let f = fixture();
+    let config: Value =
+        serde_json::from_slice(&std::fs::read(f.model().join("config.json")).expect("config"))
+            .expect("json");
+    assert_eq!(config["ir_centred"], true, "the default");
+    let model = f.dir.path().join("model-ir-absolute");
+    train(
+        &f.data(),
+        &model,
+        &[
+            "--variant",
+            "ir",
+            "--ir-norm",
+            "absolute",
+            "--encoder-width",
+            "8",
+        ],
+    );
+    let config: Value =
+        serde_json::from_slice(&std::fs::read(model.join("config.json")).expect("config"))
+            .expect("json");
+    assert_eq!(config["ir_centred"], false);
+    assert!(
+        config["normalisation"]["ir_mean"].as_f64() > Some(100.0),
+        "{config}"
+    );
+    onnx_against_costmap(&model, &f.dir.path().join("costmaps-ir-absolute"));
+}
+
+/// A release (its bag and its data/) gives each run's costmaps in OUT/run_id=<id>/, the same
+/// bytes as `costmap` on the run's own pairs folder.
+#[test]
+fn costmap_over_a_release_writes_each_runs_costmaps_in_its_partition() {
+    let f = fixture();
+    let toml = f.dir.path().join("release.toml");
+    let run = f.data().join("run.run.toml");
+    std::fs::write(
+        &toml,
+        format!(
+            "runs = [{run:?}]\n\n[release]\nname = \"cm\"\nversion = \"1.0.0\"\ndescription = \"one synthetic run\"\nlicense = \"CC-BY-4.0\"\nurl = \"https://example.org/irispath\"\ncreators = [{{ name = \"A. Maintainer\" }}]\ndate_published = 2026-12-17\n\n[layouts]\ninclude = [\"pairs\"]\n"
+        ),
+    )
+    .expect("release.toml");
+    let dist = f.dir.path().join("dist");
+    ok(&[
+        "release".as_ref(),
+        "build".as_ref(),
+        toml.as_os_str(),
+        "-o".as_ref(),
+        dist.as_os_str(),
+    ]);
+    let plain = f.dir.path().join("costmaps-plain");
+    costmap(&plain, &[]);
+    let bag = dist.join("cm-1.0.0");
+    let model = f.model();
+    for data in [bag.clone(), bag.join("data")] {
+        let out = f.dir.path().join("costmaps-release");
+        let text = costmap_of(&data, &model, &out, &[]);
+        let partitions: Vec<String> = std::fs::read_dir(&out)
+            .expect("out")
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(partitions.len(), 1, "{partitions:?}");
+        assert!(partitions[0].starts_with("run_id="), "{partitions:?}");
+        assert!(text.starts_with("run "), "{text}");
+        let run_out = out.join(&partitions[0]);
+        let mut grids = 0;
+        for e in std::fs::read_dir(&plain).expect("plain") {
+            let name = e.expect("entry").file_name();
+            if name.to_string_lossy().ends_with(".npy") {
+                let a = std::fs::read(plain.join(&name)).expect("plain npy");
+                let b = std::fs::read(run_out.join(&name)).expect("release npy");
+                assert!(a == b, "{name:?} differs");
+                grids += 1;
+            }
+        }
+        assert!(grids > 0);
+        assert!(run_out.join("costmaps.parquet").is_file());
+        std::fs::remove_dir_all(&out).expect("rm");
+    }
 }

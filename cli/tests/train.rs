@@ -7,6 +7,7 @@ mod common;
 use common::{data_folder, irispath, ok};
 use serde_json::Value;
 use sha2::{Digest, Sha256};
+use std::ffi::OsStr;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -109,9 +110,13 @@ fn train_writes_a_complete_model_folder_and_the_same_seed_gives_the_same_bytes()
     assert_eq!(config["ir_channels"], 1);
     assert_eq!(config["fourier_b"].as_array().map(Vec::len), Some(4));
     let norm = &config["normalisation"];
-    // Synthetic raw IR counts sit around 24000 (25 C); RGB in 0..255; costs are positive.
-    let ir_mean = norm["ir_mean"].as_f64().expect("ir_mean");
-    assert!((15_000.0..35_000.0).contains(&ir_mean), "ir_mean {ir_mean}");
+    // The default centres each IR patch: the constant mean is 0 and the std that of the
+    // patches' contrast, far below the raw counts' level (about 24000 at 25 C). RGB in 0..255;
+    // costs are positive.
+    assert_eq!(config["ir_centred"], true);
+    assert_eq!(norm["ir_mean"], 0.0);
+    let ir_std = norm["ir_std"].as_f64().expect("ir_std");
+    assert!((1.0..5_000.0).contains(&ir_std), "ir_std {ir_std}");
     for c in 0..3 {
         let m = norm["rgb_mean"][c].as_f64().expect("rgb_mean");
         assert!((1.0..254.0).contains(&m), "rgb_mean {m}");
@@ -236,6 +241,11 @@ fn refs(v: &[std::ffi::OsString]) -> Vec<&std::ffi::OsStr> {
 
 /// A release of the data folder's run holding `layouts`, built by `release build`: its bag.
 fn release_of_the_run(name: &str, layouts: &str) -> std::path::PathBuf {
+    release_with(name, layouts, &[])
+}
+
+/// The release.toml of the data's run as `name` with `layouts`.
+fn release_toml_of_the_run(name: &str, layouts: &str) -> std::path::PathBuf {
     let d = data();
     let toml = d.dir.path().join(format!("{name}.toml"));
     let run = d.dir.path().join("data/run.run.toml");
@@ -243,15 +253,96 @@ fn release_of_the_run(name: &str, layouts: &str) -> std::path::PathBuf {
         "runs = [{run:?}]\n\n[release]\nname = \"{name}\"\nversion = \"1.0.0\"\ndescription = \"one synthetic run\"\nlicense = \"CC-BY-4.0\"\nurl = \"https://example.org/irispath\"\ncreators = [{{ name = \"A. Maintainer\", affiliation = \"Some Lab\" }}]\ndate_published = 2026-12-17\ncitation = \"test\"\n\n[layouts]\ninclude = [{layouts}]\n\n[archive]\nsplit = \"none\"\ncompression = \"none\"\n"
     );
     std::fs::write(&toml, body).expect("release.toml");
-    let dist = d.dir.path().join(format!("dist-{name}"));
+    toml
+}
+
+/// The data's run built as the release `name` with `layouts` (`extra`: more arguments of
+/// `release build`); its bag.
+fn release_with(name: &str, layouts: &str, extra: &[&OsStr]) -> std::path::PathBuf {
+    let toml = release_toml_of_the_run(name, layouts);
+    let dist = data().dir.path().join(format!("dist-{name}"));
+    let mut args: Vec<&OsStr> = vec![
+        "release".as_ref(),
+        "build".as_ref(),
+        toml.as_os_str(),
+        "-o".as_ref(),
+        dist.as_os_str(),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args);
+    dist.join(format!("{name}-1.0.0"))
+}
+
+/// `train` on `data` into `out`: one epoch of a narrow model on 32 px patches.
+fn train_small(data: &Path, out: &Path) {
     ok(&[
+        "train".as_ref(),
+        data.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--patch-px".as_ref(),
+        "32".as_ref(),
+        "--epochs".as_ref(),
+        "1".as_ref(),
+        "--encoder-width".as_ref(),
+        "8".as_ref(),
+    ]);
+}
+
+#[test]
+fn release_build_takes_a_model_for_its_costmaps_and_refuses_to_train_without_labels() {
+    let bag = release_of_the_run("for-costmaps", "\"pairs\", \"labels\"");
+    let model = data().dir.path().join("model-for-costmaps");
+    train_small(&bag, &model);
+    // Pairs and costmaps, no labels: the model given is carried as it is.
+    let with = release_with(
+        "costmaps-given",
+        "\"pairs\", \"costmaps\"",
+        &["--model".as_ref(), model.as_os_str()],
+    );
+    for f in [
+        "model.safetensors",
+        "config.json",
+        "training.json",
+        "loss.png",
+    ] {
+        let carried = std::fs::read(with.join("data/costmaps/model").join(f)).expect(f);
+        assert!(
+            carried == std::fs::read(model.join(f)).expect(f),
+            "{f} differs"
+        );
+    }
+    let partitions: Vec<_> = std::fs::read_dir(with.join("data/costmaps"))
+        .expect("costmaps")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        partitions.iter().any(|p| p.starts_with("run_id=")) && partitions.len() == 2,
+        "{partitions:?}"
+    );
+    assert!(!with.join("data/labels").exists());
+    // The same without a model: nothing to train on.
+    let toml = release_toml_of_the_run("costmaps-untrained", "\"pairs\", \"costmaps\"");
+    let dist = data().dir.path().join("dist-costmaps-untrained");
+    let o = irispath(&[
         "release".as_ref(),
         "build".as_ref(),
         toml.as_os_str(),
         "-o".as_ref(),
         dist.as_os_str(),
     ]);
-    dist.join(format!("{name}-1.0.0"))
+    assert_eq!(o.status.code(), Some(4), "refused");
+    let err = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        err.contains("layouts.include") && err.contains("`labels` beside `costmaps`"),
+        "{err}"
+    );
+    assert!(!dist.join("SHA256SUMS").exists());
 }
 
 #[test]
@@ -259,18 +350,7 @@ fn train_reads_a_releases_partitioned_tables() {
     let bag = release_of_the_run("with-labels", "\"pairs\", \"labels\"");
     let out = data().dir.path().join("model-from-release");
     for data_dir in [bag.clone(), bag.join("data")] {
-        ok(&[
-            "train".as_ref(),
-            data_dir.as_os_str(),
-            "-o".as_ref(),
-            out.as_os_str(),
-            "--patch-px".as_ref(),
-            "32".as_ref(),
-            "--epochs".as_ref(),
-            "1".as_ref(),
-            "--encoder-width".as_ref(),
-            "8".as_ref(),
-        ]);
+        train_small(&data_dir, &out);
         let report = json(&out.join("training.json"));
         let inputs: Vec<&String> = report["load"]["inputs"]
             .as_object()

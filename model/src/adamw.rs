@@ -4,8 +4,9 @@
 
 use crate::error::Result;
 use candle_core::backprop::GradStore;
-use candle_core::{Tensor, Var};
+use candle_core::{bail, CpuStorage, InplaceOp2, Layout, Tensor, Var};
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// The optimiser's settings.
 #[derive(Clone, Copy, Debug)]
@@ -45,6 +46,91 @@ pub struct AdamW {
 /// Elements per parallel work item.
 const CHUNK: usize = 1 << 14;
 
+/// One step's constants.
+#[derive(Clone, Copy)]
+struct Constants {
+    decay: f32,
+    b1: f32,
+    b2: f32,
+    lr: f64,
+    eps: f64,
+    bc1: f64,
+    bc2: f64,
+}
+
+/// One parameter's update, applied in place: the parameter is the destination, its gradient
+/// the source, the moments held here.
+struct Update<'a> {
+    k: Constants,
+    moments: Mutex<(&'a mut [f32], &'a mut [f32])>,
+}
+
+fn contiguous<'a>(v: &'a [f32], l: &Layout) -> candle_core::Result<&'a [f32]> {
+    match l.contiguous_offsets() {
+        Some((a, b)) => Ok(&v[a..b]),
+        None => bail!("adamw: contiguous tensors expected"),
+    }
+}
+
+impl InplaceOp2 for Update<'_> {
+    fn name(&self) -> &'static str {
+        "adamw-update"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &mut CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<()> {
+        let (CpuStorage::F32(theta), CpuStorage::F32(g)) = (s1, s2) else {
+            bail!("adamw: float32 parameters and gradients expected")
+        };
+        let g = contiguous(g, l2)?;
+        let Some((a, b)) = l1.contiguous_offsets() else {
+            bail!("adamw: contiguous parameters expected")
+        };
+        let theta = &mut theta[a..b];
+        let Ok(mut moments) = self.moments.lock() else {
+            bail!("adamw: moments unreadable")
+        };
+        let (m, v) = &mut *moments;
+        if g.len() != theta.len() || m.len() != theta.len() || v.len() != theta.len() {
+            bail!(
+                "adamw: {} parameters, {} gradients, {} moments",
+                theta.len(),
+                g.len(),
+                m.len()
+            )
+        }
+        let Constants {
+            decay,
+            b1,
+            b2,
+            lr,
+            eps,
+            bc1,
+            bc2,
+        } = self.k;
+        theta
+            .par_chunks_mut(CHUNK)
+            .zip(m.par_chunks_mut(CHUNK))
+            .zip(v.par_chunks_mut(CHUNK))
+            .zip(g.par_chunks(CHUNK))
+            .for_each(|(((t, m), v), g)| {
+                for i in 0..t.len() {
+                    m[i] = b1 * m[i] + (1.0 - b1) * g[i];
+                    v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
+                    let mh = m[i] as f64 / bc1;
+                    let vh = v[i] as f64 / bc2;
+                    t[i] = t[i] * decay - (lr * mh / (vh.sqrt() + eps)) as f32;
+                }
+            });
+        Ok(())
+    }
+}
+
 impl AdamW {
     pub fn new(vars: Vec<Var>, config: AdamWConfig) -> AdamW {
         let slots = vars
@@ -74,30 +160,29 @@ impl AdamW {
         let decay = (1.0 - c.lr * c.weight_decay) as f32;
         let (b1, b2) = (c.beta1 as f32, c.beta2 as f32);
         let (lr, eps) = (c.lr, c.eps);
+        let k = Constants {
+            decay,
+            b1,
+            b2,
+            lr,
+            eps,
+            bc1,
+            bc2,
+        };
         for s in &mut self.slots {
             let Some(g) = grads.get(s.var.as_tensor()) else {
                 continue;
             };
-            let g = g.flatten_all()?.to_vec1::<f32>()?;
-            let mut theta = s.var.as_tensor().flatten_all()?.to_vec1::<f32>()?;
-            theta
-                .par_chunks_mut(CHUNK)
-                .zip(s.m.par_chunks_mut(CHUNK))
-                .zip(s.v.par_chunks_mut(CHUNK))
-                .zip(g.par_chunks(CHUNK))
-                .for_each(|(((t, m), v), g)| {
-                    for i in 0..t.len() {
-                        m[i] = b1 * m[i] + (1.0 - b1) * g[i];
-                        v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
-                        let mh = m[i] as f64 / bc1;
-                        let vh = v[i] as f64 / bc2;
-                        t[i] = t[i] * decay - (lr * mh / (vh.sqrt() + eps)) as f32;
-                    }
-                });
-            let shape = s.var.shape().clone();
-            s.var
-                .set(&Tensor::from_vec(theta, shape, s.var.device())?)?;
+            let g = g.contiguous()?;
+            // In place on the parameter's own storage: no copies of the parameter and its
+            // gradient out of their tensors and none back (three passes over every weight).
+            let update = Update {
+                k,
+                moments: Mutex::new((&mut s.m, &mut s.v)),
+            };
+            s.var.as_tensor().inplace_op2(&g, &update)?;
         }
+        crate::version::bump();
         Ok(())
     }
 

@@ -21,6 +21,9 @@ const BLOCK_ROWS: usize = 128;
 /// Per-channel statistics a training forward measured.
 type Measured = Arc<Mutex<Option<(Vec<f64>, Vec<f64>)>>>;
 
+/// The per-channel (mean, 1 / sqrt(var + eps)) a forward normalised with.
+type Used = Arc<Mutex<Option<Vec<(f64, f64)>>>>;
+
 /// Which statistics normalise.
 #[derive(Clone)]
 enum Stats {
@@ -33,6 +36,9 @@ enum Stats {
 struct BatchNormOp {
     stats: Stats,
     relu: bool,
+    /// The per-channel (mean, 1 / sqrt(var + eps)) the forward normalised with, kept for the
+    /// backward, which otherwise measures the batch again (two more passes over the input).
+    used: Used,
 }
 
 fn f32s<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
@@ -113,13 +119,26 @@ impl BatchNormOp {
                 .into_iter()
                 .map(|(m, i, _)| (m, i))
                 .collect(),
-            Stats::Fixed(m, v) => m
-                .iter()
-                .zip(v)
-                .map(|(m, v)| (*m as f64, 1.0 / (*v as f64 + EPS).sqrt()))
-                .collect(),
+            Stats::Fixed(m, v) => m.iter().zip(v).map(|(m, v)| fixed(*m, *v)).collect(),
         }
     }
+}
+
+/// The (mean, 1 / sqrt(var + eps)) of fixed statistics.
+fn fixed(mean: f32, var: f32) -> (f64, f64) {
+    (mean as f64, 1.0 / (var as f64 + EPS).sqrt())
+}
+
+/// The per-channel (scale, shift) of weight `w`, bias `b` and (mean, 1 / std) statistics.
+fn affine(w: &[f32], b: &[f32], stats: impl Iterator<Item = (f64, f64)>) -> (Vec<f32>, Vec<f32>) {
+    w.iter()
+        .zip(b)
+        .zip(stats)
+        .map(|((w, b), (m, inv))| {
+            let k = *w as f64 * inv;
+            (k as f32, (*b as f64 - m * k) as f32)
+        })
+        .unzip()
 }
 
 /// (pixels, channels) of a channels-last [B, H, W, C].
@@ -174,14 +193,10 @@ impl CustomOp3 for BatchNormOp {
         } else {
             self.stats_of(x, c)
         };
-        let (scale, shift): (Vec<f32>, Vec<f32>) = full
-            .iter()
-            .enumerate()
-            .map(|(ch, (m, inv))| {
-                let k = w[ch] as f64 * inv;
-                (k as f32, (bias[ch] as f64 - m * k) as f32)
-            })
-            .unzip();
+        if let Ok(mut g) = self.used.lock() {
+            *g = Some(full.clone());
+        }
+        let (scale, shift) = affine(w, bias, full.iter().copied());
         let relu = self.relu;
         let mut y = vec![0f32; x.len()];
         y.par_chunks_mut(BLOCK_ROWS * c)
@@ -220,7 +235,11 @@ impl CustomOp3 for BatchNormOp {
         let relu = self.relu;
         // The gradient past the ReLU: none where the output was clamped to 0.
         let g_at = |i: usize| if relu && ys[i] <= 0.0 { 0.0 } else { gs[i] };
-        let stats = self.stats_of(xs, c);
+        let kept = self.used.lock().ok().and_then(|g| g.clone());
+        let stats = match kept {
+            Some(s) if s.len() == c => s,
+            _ => self.stats_of(xs, c),
+        };
         let n = (xs.len() / c.max(1)) as f64;
         // Per channel: sum(dy), sum(dy * xhat).
         let sums = channel_sums(xs, c, |ch, i, v| {
@@ -228,22 +247,31 @@ impl CustomOp3 for BatchNormOp {
             let g = g_at(i) as f64;
             (g, g * (v as f64 - m) * inv)
         });
+        // dx = k (g - s / n - xhat sx / n) per channel, k = w inv, xhat = (x - m) inv: a row at
+        // a time, so the channel is the position in the row.
+        let coef: Vec<(f64, f64, f64, f64, f64)> = (0..c)
+            .map(|ch| {
+                let (m, inv) = stats[ch];
+                let (s, sx) = sums[ch];
+                (ws[ch] as f64 * inv, m, inv, s / n, sx)
+            })
+            .collect();
         let mut dx = vec![0f32; xs.len()];
         dx.par_chunks_mut(BLOCK_ROWS * c)
             .enumerate()
             .for_each(|(bi, out)| {
-                for (j, d) in out.iter_mut().enumerate() {
-                    let (i, ch) = (bi * BLOCK_ROWS * c + j, j % c);
-                    let (m, inv) = stats[ch];
-                    let k = ws[ch] as f64 * inv;
-                    let g = g_at(i) as f64;
-                    *d = if train {
-                        let xhat = (xs[i] as f64 - m) * inv;
-                        let (s, sx) = sums[ch];
-                        (k * (g - s / n - xhat * sx / n)) as f32
-                    } else {
-                        (k * g) as f32
-                    };
+                let base = bi * BLOCK_ROWS * c;
+                for (r, row) in out.chunks_exact_mut(c).enumerate() {
+                    let at = base + r * c;
+                    for (ch, (d, (k, m, inv, sn, sx))) in row.iter_mut().zip(&coef).enumerate() {
+                        let g = g_at(at + ch) as f64;
+                        *d = if train {
+                            let xhat = (xs[at + ch] as f64 - m) * inv;
+                            (k * (g - sn - xhat * sx / n)) as f32
+                        } else {
+                            (k * g) as f32
+                        };
+                    }
                 }
             });
         let dev = x.device();
@@ -276,6 +304,16 @@ impl BatchNorm2d {
         })
     }
 
+    /// The per-channel (scale, shift) of evaluation, y = x scale + shift, as the evaluation
+    /// forward computes them (from the running statistics): what folds into a convolution.
+    pub fn eval_affine(&self) -> Result<(Vec<f32>, Vec<f32>)> {
+        let w = self.weight.to_vec1::<f32>()?;
+        let b = self.bias.to_vec1::<f32>()?;
+        let m = self.running_mean.as_tensor().to_vec1::<f32>()?;
+        let v = self.running_var.as_tensor().to_vec1::<f32>()?;
+        Ok(affine(&w, &b, m.iter().zip(&v).map(|(m, v)| fixed(*m, *v))))
+    }
+
     /// Channels-last [B, H, W, C] -> same; `train` normalises with the batch and updates the
     /// running statistics.
     pub fn forward(&self, x: &Tensor, train: bool) -> Result<Tensor> {
@@ -296,6 +334,7 @@ impl BatchNorm2d {
                     self.running_var.as_tensor().to_vec1::<f32>()?,
                 ),
                 relu,
+                used: Default::default(),
             };
             return Ok(x.apply_op3(&self.weight, &self.bias, op)?);
         }
@@ -306,6 +345,7 @@ impl BatchNorm2d {
             BatchNormOp {
                 stats: Stats::Batch(slot.clone()),
                 relu,
+                used: Default::default(),
             },
         )?;
         let measured = slot.lock().ok().and_then(|mut g| g.take());
@@ -322,6 +362,7 @@ impl BatchNorm2d {
             };
             update(&self.running_mean, mean)?;
             update(&self.running_var, var)?;
+            crate::version::bump();
         }
         Ok(y)
     }

@@ -97,6 +97,11 @@ pub struct ModelConfig {
     pub fusion_hidden: usize,
     pub normalisation: Normalisation,
     pub seed: u64,
+    /// Whether each IR patch has its own mean taken off before the normalisation: the thermal
+    /// image's absolute level (ambient temperature, time of day, the camera's drift) left out,
+    /// its contrast kept. Models written before the option have false.
+    #[serde(default)]
+    pub ir_centred: bool,
 }
 
 /// The choices behind a new model.
@@ -110,6 +115,8 @@ pub struct ArchOptions {
     pub fourier_m: usize,
     pub fourier_sigma: f64,
     pub seed: u64,
+    /// Each IR patch less its own mean (see [`ModelConfig::ir_centred`]).
+    pub ir_centred: bool,
 }
 
 fn resnet18_width() -> usize {
@@ -126,6 +133,8 @@ impl Default for ArchOptions {
             fourier_m: 16,
             fourier_sigma: 10.0,
             seed: 0,
+            // Measured: the day and night ranking of the terrain classes (BENCHMARKS.md).
+            ir_centred: true,
         }
     }
 }
@@ -180,6 +189,7 @@ impl ModelConfig {
             fusion_hidden: 128,
             normalisation,
             seed: o.seed,
+            ir_centred: o.ir_centred,
         })
     }
 

@@ -1,15 +1,21 @@
-//! A bias-free 2-D convolution (ResNet's) on channels-last images as one operation: unfold and
-//! one matrix multiply over the whole batch, whose product [B * Ho * Wo, Cout] is already the
-//! channels-last output (a 1x1 convolution of stride 1 needs no unfold at all). Its backward is
-//! its own: the patch matrix and its gradient never enter candle's graph, where every node's
-//! gradient costs a zero-filled tensor and an addition, and the weight's gradient comes out in
-//! torchvision's layout without the transposes of a matmul node.
+//! A bias-free 2-D convolution (ResNet's) on channels-last images as one operation. Forward:
+//! unfold and matrix multiply, the patch matrix's columns in pixel order (each kernel row's
+//! taps one copy of the input), so the product [B * Ho * Wo, Cout] is already the channels-last
+//! output; convolutions of at least 1024 output pixels by blocks of 256 whose patch matrix stays
+//! in the cache, and 3x3 convolutions of stride 1 and padding 1 by Winograd's F(2x2, 3x3)
+//! ([`crate::winograd`], 2.25 times fewer multiplications); a 1x1 convolution of stride 1 needs
+//! no unfold at all. Its backward is its own: the patch matrix and its gradient never enter
+//! candle's graph, where every node's gradient costs a zero-filled tensor and an addition, the
+//! weight's gradient comes out in torchvision's layout without the transposes of a matmul
+//! node, and the input gradient of a Winograd convolution is one too.
 
 use crate::error::Result;
 use crate::params::{Init, Params};
-use crate::unfold::{im2col, Col2Im, Im2Col, Unfold};
-use candle_core::backend::BackendStorage;
+use crate::unfold::{im2col_row_hwc, weight_hwc, Col2Im, Im2Col, Unfold};
+use crate::winograd::{self, Geometry, Transformed, Winograd};
 use candle_core::{bail, CpuStorage, CustomOp2, Layout, Shape, Tensor};
+use rayon::prelude::*;
+use std::sync::Arc;
 
 /// The convolution of one input and weight shape.
 struct ConvOp {
@@ -17,12 +23,30 @@ struct ConvOp {
     cout: usize,
     /// Whether the backward computes the input's gradient (not for the stem, whose input is data).
     input_grad: bool,
+    /// Inference with BatchNorm folded in: a per-output-channel bias added and, if set, a ReLU,
+    /// in place on the product (no backward: `forward_folded` applies it without one).
+    epilogue: Option<(Vec<f32>, bool)>,
+    /// The weight already transformed for the Winograd convolution (inference keeps it with
+    /// the folded weights); made from the weight on each call where absent.
+    transformed: Option<Arc<Transformed>>,
 }
 
 impl ConvOp {
     /// No patch matrix: the input's rows are its patches.
     fn pointwise(&self) -> bool {
         self.g.kernel == 1 && self.g.stride == 1 && self.g.padding == 0
+    }
+    /// A 3x3 convolution of stride 1 and padding 1 over enough tiles: by Winograd's F(2x2, 3x3).
+    fn winograd(&self) -> bool {
+        winograd::applies(self.g.kernel, self.g.stride, self.g.padding)
+            && self.geometry().tiles() >= winograd::MIN_TILES
+    }
+    fn geometry(&self) -> Geometry {
+        Geometry {
+            batch: self.g.batch,
+            height: self.g.height,
+            width: self.g.width,
+        }
     }
     fn rows(&self) -> usize {
         self.g.batch * self.g.out_height() * self.g.out_width()
@@ -53,32 +77,44 @@ impl CustomOp2 for ConvOp {
                 l2.dims()
             )
         }
-        // The weight [out, k] read as its transpose [k, out].
-        let w_t = Layout::new(Shape::from((k, n)), vec![1, k], l2.start_offset());
-        let y = if self.pointwise() {
-            let CpuStorage::F32(_) = s1 else {
-                bail!("conv: float32 input expected")
-            };
-            let Some((start, _)) = l1.contiguous_offsets() else {
-                bail!("conv: contiguous input expected")
-            };
-            s1.matmul(
-                s2,
-                (1, m, n, k),
-                &Layout::contiguous_with_offset((m, k), start),
-                &w_t,
-            )?
-        } else {
-            let CpuStorage::F32(v) = s1 else {
-                bail!("conv: float32 input expected")
-            };
-            let Some((start, end)) = l1.contiguous_offsets() else {
-                bail!("conv: contiguous input expected")
-            };
-            let cols = CpuStorage::F32(im2col(&g, &v[start..end]));
-            cols.matmul(s2, (1, m, n, k), &Layout::contiguous((m, k)), &w_t)?
+        let out_shape = Shape::from((g.batch, g.out_height(), g.out_width(), n));
+        let (CpuStorage::F32(xs), CpuStorage::F32(ws)) = (s1, s2) else {
+            bail!("conv: float32 input and weight expected")
         };
-        Ok((y, Shape::from((g.batch, g.out_height(), g.out_width(), n))))
+        let Some((start, end)) = l1.contiguous_offsets() else {
+            bail!("conv: contiguous input expected")
+        };
+        let (x, w) = (&xs[start..end], &ws[l2.start_offset()..][..n * k]);
+        let epilogue = self
+            .epilogue
+            .as_ref()
+            .map(|(b, relu)| (b.as_slice(), *relu));
+        if let Some((b, _)) = epilogue.filter(|(b, _)| b.len() != n) {
+            bail!("conv: {} biases for {n} outputs", b.len())
+        }
+        let y = if self.winograd() {
+            let t = match &self.transformed {
+                Some(t) if t.channels() == g.channels && t.outputs() == n => t.clone(),
+                Some(_) => bail!("conv: a transformed weight of another shape than {n} x {k}"),
+                None => match Transformed::new(w, n, g.channels) {
+                    Some(t) => Arc::new(t),
+                    None => bail!("conv: a 3x3 weight of {n} x {k} expected"),
+                },
+            };
+            winograd::conv3x3(self.geometry(), x, &t, epilogue)
+        } else if self.pointwise() {
+            // The input's rows are its patches.
+            let mut y = vec![0f32; m * n];
+            // SAFETY: x is [m, k], w [n, k] and y [m, n].
+            unsafe { multiply(m, n, k, &mut y, x, w, all_threads()) };
+            if let Some((bias, relu)) = epilogue {
+                add_bias(&mut y, bias, relu);
+            }
+            y
+        } else {
+            unfolded(&g, x, w, n, epilogue)
+        };
+        Ok((CpuStorage::F32(y), out_shape))
     }
 
     fn bwd(
@@ -99,7 +135,18 @@ impl CustomOp2 for ConvOp {
         };
         // dW [out, k] = dY^T cols.
         let dw = dy.t()?.matmul(&cols)?.reshape(w.shape())?;
-        let dx = if self.input_grad {
+        let dx = if self.input_grad && self.winograd() {
+            // The input gradient of a 3x3 convolution of stride 1 and padding 1 is one too:
+            // the output's gradient with every kernel turned by 180 degrees.
+            let wv = w.detach().flatten_all()?.to_vec1::<f32>()?;
+            let Some(t) = Transformed::for_input_gradient(&wv, n, g.channels) else {
+                bail!("conv: a 3x3 weight of {n} x {k} expected")
+            };
+            let dy = dy.reshape((g.batch, g.height, g.width, n))?;
+            Some(dy.apply_op1_no_bwd(&Winograd {
+                weight: Arc::new(t),
+            })?)
+        } else if self.input_grad {
             // d cols [m, k] = dY W, summed back onto the pixels.
             let dcols = dy.matmul(&w.detach().reshape((n, k))?)?;
             Some(if self.pointwise() {
@@ -111,6 +158,127 @@ impl CustomOp2 for ConvOp {
             None
         };
         Ok((dx, Some(dw)))
+    }
+}
+
+/// Output pixels (rows of the patch matrix) per block of the blocked convolution, and the
+/// fewest rows a convolution has to be blocked: the block's patch matrix (150 KB for the RGB
+/// stem, 590 KB for 64 channels) stays in the cache between its unfold and its multiply, where
+/// the whole patch matrix (38 MB for the stem of 64 patches) went through memory (on 2 threads
+/// the stem ran at 9 GFLOP/s, the stride-2 convolutions at 12.5). Constants, so the blocks do
+/// not depend on the thread count.
+const BLOCK_ROWS: usize = 256;
+const BLOCKED_MIN_ROWS: usize = 4 * BLOCK_ROWS;
+
+/// The convolution of `x` with `w` [n, patch_len] as unfold and matrix multiply, the patch
+/// matrix's columns in pixel order (each kernel row's taps one copy of the channels-last input;
+/// the weight permuted to match), the bias and ReLU of the epilogue applied in place. With at
+/// least [`BLOCKED_MIN_ROWS`] output pixels, by blocks of whole output rows, each unfolded
+/// into its own patch matrix and multiplied on one thread; else the whole patch matrix at once
+/// and one multiply on every thread.
+fn unfolded(
+    g: &Unfold,
+    x: &[f32],
+    w: &[f32],
+    n: usize,
+    epilogue: Option<(&[f32], bool)>,
+) -> Vec<f32> {
+    let (wo, pl) = (g.out_width(), g.patch_len());
+    let rows = g.batch * g.out_height();
+    let w = weight_hwc(w, n, g.channels, g.kernel);
+    let mut out = vec![0f32; rows * wo * n];
+    if rows * wo < BLOCKED_MIN_ROWS {
+        let mut cols = vec![0f32; rows * wo * pl];
+        cols.par_chunks_mut((wo * pl).max(1))
+            .enumerate()
+            .for_each(|(r, chunk)| im2col_row_hwc(g, x, r, chunk));
+        // SAFETY: as in the blocked multiply below, for all rows at once.
+        unsafe { multiply(rows * wo, n, pl, &mut out, &cols, &w, all_threads()) };
+        if let Some((bias, relu)) = epilogue {
+            add_bias(&mut out, bias, relu);
+        }
+        return out;
+    }
+    let per_block = (BLOCK_ROWS / wo.max(1)).max(1);
+    out.par_chunks_mut((per_block * wo * n).max(1))
+        .enumerate()
+        .for_each_init(Vec::new, |cols: &mut Vec<f32>, (block, dst)| {
+            let first = block * per_block;
+            let here = dst.len() / (wo * n);
+            cols.clear();
+            cols.resize(here * wo * pl, 0.0);
+            for (r, chunk) in cols.chunks_exact_mut(wo * pl).enumerate() {
+                im2col_row_hwc(g, x, first + r, chunk);
+            }
+            // SAFETY: cols is [here * wo, pl], w [n, pl] and dst [here * wo, n].
+            unsafe { multiply(here * wo, n, pl, dst, cols, &w, gemm::Parallelism::None) };
+            if let Some((bias, relu)) = epilogue {
+                add_bias_rows(dst, bias, relu);
+            }
+        });
+    out
+}
+
+/// One multiply on every thread of the pool.
+fn all_threads() -> gemm::Parallelism {
+    match rayon::current_num_threads() {
+        0 | 1 => gemm::Parallelism::None,
+        threads => gemm::Parallelism::Rayon(threads),
+    }
+}
+
+/// dst [m, n] = cols [m, k] w^T, w [n, k] row-major read as its transpose [k, n] (row stride
+/// 1, column stride k).
+///
+/// # Safety
+/// The slices hold at least m n, m k and n k values.
+unsafe fn multiply(
+    m: usize,
+    n: usize,
+    k: usize,
+    dst: &mut [f32],
+    cols: &[f32],
+    w: &[f32],
+    parallelism: gemm::Parallelism,
+) {
+    debug_assert!(dst.len() >= m * n && cols.len() >= m * k && w.len() >= n * k);
+    gemm::gemm(
+        m,
+        n,
+        k,
+        dst.as_mut_ptr(),
+        1,
+        n as isize,
+        false,
+        cols.as_ptr(),
+        1,
+        k as isize,
+        w.as_ptr(),
+        k as isize,
+        1,
+        0.0,
+        1.0,
+        false,
+        false,
+        false,
+        parallelism,
+    )
+}
+
+/// Rows [*, bias.len()] += bias, then the ReLU if `relu`.
+fn add_bias(y: &mut [f32], bias: &[f32], relu: bool) {
+    let n = bias.len().max(1);
+    y.par_chunks_mut(n * 256)
+        .for_each(|block| add_bias_rows(block, bias, relu));
+}
+
+/// [`add_bias`] on the calling thread.
+fn add_bias_rows(y: &mut [f32], bias: &[f32], relu: bool) {
+    for row in y.chunks_exact_mut(bias.len().max(1)) {
+        for (v, b) in row.iter_mut().zip(bias) {
+            let t = *v + b;
+            *v = if relu { t.max(0.0) } else { t };
+        }
     }
 }
 
@@ -161,8 +329,41 @@ impl Conv2d {
 
     /// Channels-last [B, H, W, C] -> [B, Ho, Wo, out].
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let op = self.op(x, None)?;
+        Ok(x.contiguous()?.apply_op2(&self.weight, op)?)
+    }
+
+    /// This convolution's geometry with `weight` [out, in, k, k] (the BatchNorm after it
+    /// folded in) and `bias` [out], then a ReLU if `relu`: inference only, no gradient.
+    /// `transformed` is the folded weight made ready for the Winograd convolution
+    /// ([`Conv2d::transform`]), where this convolution is one.
+    pub fn forward_folded(
+        &self,
+        x: &Tensor,
+        weight: &Tensor,
+        bias: &[f32],
+        relu: bool,
+        transformed: Option<Arc<Transformed>>,
+    ) -> Result<Tensor> {
+        let mut op = self.op(x, Some((bias.to_vec(), relu)))?;
+        op.transformed = transformed;
+        Ok(x.contiguous()?.apply_op2_no_bwd(weight, &op)?)
+    }
+
+    /// `weight` (of this convolution's shape) transformed for the Winograd convolution, if this
+    /// convolution is a 3x3 of stride 1 and padding 1.
+    pub fn transform(&self, weight: &Tensor) -> Result<Option<Arc<Transformed>>> {
+        if !winograd::applies(self.kernel, self.stride, self.padding) {
+            return Ok(None);
+        }
+        let (out, cin) = (weight.dim(0)?, weight.dim(1)?);
+        let w = weight.flatten_all()?.to_vec1::<f32>()?;
+        Ok(Transformed::new(&w, out, cin).map(Arc::new))
+    }
+
+    fn op(&self, x: &Tensor, epilogue: Option<(Vec<f32>, bool)>) -> Result<ConvOp> {
         let (batch, height, width, channels) = x.dims4()?;
-        let op = ConvOp {
+        Ok(ConvOp {
             g: Unfold {
                 batch,
                 channels,
@@ -174,7 +375,61 @@ impl Conv2d {
             },
             cout: self.weight.dim(0)?,
             input_grad: self.input_grad,
-        };
-        Ok(x.contiguous()?.apply_op2(&self.weight, op)?)
+            epilogue,
+            transformed: None,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::{direct_conv, random, worst};
+    use candle_core::Device;
+
+    fn values(t: Result<Tensor>) -> Vec<f32> {
+        t.and_then(|t| Ok(t.flatten_all()?.to_vec1::<f32>()?))
+            .expect("convolution")
+    }
+
+    #[test]
+    fn every_path_agrees_with_the_convolutions_definition() {
+        // (batch, h, w, cin, cout, kernel, stride, padding): the RGB stem blocked (4096 output
+        // pixels) and whole, stride-2 3x3 blocked and whole, 1x1 of stride 2 and 1, 3x3 of stride 1
+        // by Winograd (>= 64 tiles) and unfolded (fewer), and an odd size.
+        let cases = [
+            (4, 64, 64, 3, 8, 7, 2, 3),
+            (1, 20, 18, 1, 4, 7, 2, 3),
+            (16, 16, 16, 8, 16, 3, 2, 1),
+            (2, 8, 8, 8, 16, 3, 2, 1),
+            (3, 9, 7, 6, 5, 1, 2, 0),
+            (2, 5, 4, 6, 7, 1, 1, 0),
+            (2, 16, 16, 8, 8, 3, 1, 1),
+            (1, 4, 6, 8, 8, 3, 1, 1),
+            (1, 5, 3, 2, 3, 3, 1, 1),
+        ];
+        let mut params = Params::seeded(3);
+        for (i, &(b, h, w, cin, cout, k, s, p)) in cases.iter().enumerate() {
+            let conv = Conv2d::new(&mut params, &format!("c{i}"), cin, cout, k, s, p).unwrap();
+            let wv = values(Ok(conv.weight.clone()));
+            let xv = random(b * h * w * cin, i as u64);
+            let x = Tensor::from_vec(xv.clone(), (b, h, w, cin), &Device::Cpu).unwrap();
+            let want = direct_conv(&xv, (b, h, w, cin), &wv, cout, (k, s, p));
+            let err = worst(&values(conv.forward(&x)), &want);
+            assert!(err < 1e-4, "case {i}: {err}");
+            // Folded: the bias and ReLU on the way out, with and without the transformed weight.
+            let bias = random(cout, 50 + i as u64);
+            let want: Vec<f32> = want
+                .iter()
+                .enumerate()
+                .map(|(j, e)| (e + bias[j % cout]).max(0.0))
+                .collect();
+            let t = conv.transform(&conv.weight).unwrap();
+            for transformed in [t, None] {
+                let y = values(conv.forward_folded(&x, &conv.weight, &bias, true, transformed));
+                let err = worst(&y, &want);
+                assert!(err < 1e-4, "case {i} folded: {err}");
+            }
+        }
     }
 }

@@ -4,8 +4,9 @@
 
 use crate::checkpoint::{save, write_atomic};
 use crate::config::ArchOptions;
+use crate::dataset::sources::DataSource;
 use crate::dataset::split::{split, Side, SplitOptions};
-use crate::dataset::{load, LoadReport};
+use crate::dataset::{load, load_sources, Labelled, LoadReport};
 use crate::error::{ModelError, Result};
 use crate::sample::Sample;
 use crate::train::{train, EpochLoss, TrainOptions, TrainProgress};
@@ -65,7 +66,33 @@ pub fn fit(
     progress: &dyn TrainProgress,
 ) -> Result<FitReport> {
     let t0 = std::time::Instant::now();
-    let (items, load_report) = load(dirs, o.arch.patch_px)?;
+    let loaded = load(dirs, o.arch.patch_px)?;
+    let names = dirs.iter().map(|d| d.display().to_string()).collect();
+    fit_loaded(loaded, names, t0, out, o, progress)
+}
+
+/// Trains on the runs whose tables `sources` locate (`data` names them in training.json) and
+/// writes the model folder `out`.
+pub fn fit_sources(
+    sources: &[DataSource],
+    data: Vec<String>,
+    out: &Path,
+    o: &FitOptions,
+    progress: &dyn TrainProgress,
+) -> Result<FitReport> {
+    let t0 = std::time::Instant::now();
+    let loaded = load_sources(sources, o.arch.patch_px)?;
+    fit_loaded(loaded, data, t0, out, o, progress)
+}
+
+fn fit_loaded(
+    (items, load_report): (Vec<Labelled>, LoadReport),
+    data: Vec<String>,
+    t0: std::time::Instant,
+    out: &Path,
+    o: &FitOptions,
+    progress: &dyn TrainProgress,
+) -> Result<FitReport> {
     let keys: Vec<(String, i64, i64)> = items
         .iter()
         .map(|i| (i.run_id.clone(), i.window_start_ns, i.window_end_ns))
@@ -137,7 +164,7 @@ pub fn fit(
         val_fraction: o.split.val_fraction,
         init: o.init.as_ref().map(|p| p.display().to_string()),
         threads: rayon::current_num_threads(),
-        data: dirs.iter().map(|d| d.display().to_string()).collect(),
+        data,
         load: load_report,
         train_samples: tr.len(),
         val_samples: va.len(),

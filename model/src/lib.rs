@@ -12,6 +12,7 @@ pub mod costmap;
 pub mod dataset;
 pub mod error;
 pub mod fit;
+pub mod fold;
 pub mod init;
 pub mod maxpool;
 pub mod mlp;
@@ -19,11 +20,16 @@ pub mod network;
 pub mod onnx;
 pub mod params;
 pub mod plot;
+#[cfg(test)]
+mod reference;
+pub mod residual;
 pub mod resnet;
 pub mod sample;
 pub mod threads;
 pub mod train;
 pub mod unfold;
+pub mod version;
+pub mod winograd;
 
 pub use config::{ArchOptions, ModelConfig, Normalisation, Variant};
 pub use error::{ModelError, Result};

@@ -13,10 +13,17 @@ struct Branch {
     embedding: Mlp,
     mean: Tensor,
     std: Tensor,
+    /// Each patch less its own mean (per channel) first.
+    centred: bool,
 }
 
 impl Branch {
     fn features(&self, x: &Tensor, train: bool) -> Result<Tensor> {
+        let x = if self.centred {
+            x.broadcast_sub(&x.mean_keepdim(3)?.mean_keepdim(2)?)?
+        } else {
+            x.clone()
+        };
         let x = x.broadcast_sub(&self.mean)?.broadcast_div(&self.std)?;
         self.encoder.forward(&x, train)
     }
@@ -49,6 +56,7 @@ impl FusionNet {
                 embedding: Mlp::new(p, "rgb_mlp", &hidden, true)?,
                 mean: Tensor::from_slice(&n.rgb_mean, (1, 3, 1, 1), &dev)?,
                 std: Tensor::from_slice(&n.rgb_std, (1, 3, 1, 1), &dev)?,
+                centred: false,
             })
         } else {
             None
@@ -59,6 +67,7 @@ impl FusionNet {
                 embedding: Mlp::new(p, "ir_mlp", &hidden, true)?,
                 mean: Tensor::from_slice(&[n.ir_mean], (1, 1, 1, 1), &dev)?,
                 std: Tensor::from_slice(&[n.ir_std], (1, 1, 1, 1), &dev)?,
+                centred: config.ir_centred,
             })
         } else {
             None

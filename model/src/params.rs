@@ -82,21 +82,34 @@ impl Params {
             )));
         }
         let n: usize = shape.iter().product();
-        // Draw even when the value comes from a file, so later parameters do not shift.
-        let drawn: Vec<f32> = match init {
-            Init::Const(c) => vec![c; n],
-            Init::Normal(std) => (0..n)
-                .map(|_| (standard_normal(&mut self.rng) * std as f64) as f32)
-                .collect(),
-            Init::Uniform(b) => (0..n)
-                .map(|_| ((self.rng.random::<f64>() * 2.0 - 1.0) * b as f64) as f32)
-                .collect(),
-        };
-        let value = match self
+        let given = self
             .source
             .as_ref()
-            .and_then(|s| s.tensors.get(name).map(|t| (s, t)))
-        {
+            .and_then(|s| s.tensors.get(name).map(|t| (s, t)));
+        let drawn: Vec<f32> = if given.is_some() {
+            // A value from a file: the generator moves on as if it had drawn this one, so later
+            // parameters do not shift, without the draws (23 million normal ones, about a
+            // second, for a model's two ResNet-18 encoders). Every draw is f64s, two words each.
+            let words = match init {
+                Init::Const(_) => 0,
+                Init::Normal(_) => 4,
+                Init::Uniform(_) => 2,
+            };
+            let at = self.rng.get_word_pos();
+            self.rng.set_word_pos(at + words * n as u128);
+            Vec::new()
+        } else {
+            match init {
+                Init::Const(c) => vec![c; n],
+                Init::Normal(std) => (0..n)
+                    .map(|_| (standard_normal(&mut self.rng) * std as f64) as f32)
+                    .collect(),
+                Init::Uniform(b) => (0..n)
+                    .map(|_| ((self.rng.random::<f64>() * 2.0 - 1.0) * b as f64) as f32)
+                    .collect(),
+            }
+        };
+        let value = match given {
             Some((s, t)) => {
                 if t.dims() != shape {
                     return Err(ModelError::Weights {
@@ -176,6 +189,52 @@ impl Params {
                 v.set(t)?;
             }
         }
+        crate::version::bump();
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn make_all(p: &mut Params) -> Vec<Vec<f32>> {
+        let specs = [
+            ("a", Init::Normal(0.5)),
+            ("b", Init::Uniform(0.1)),
+            ("c", Init::Const(2.0)),
+            ("d", Init::Normal(1.0)),
+            ("e", Init::Uniform(3.0)),
+        ];
+        specs
+            .iter()
+            .map(|(name, init)| {
+                let t = p.get(name, &[3, 7], *init).expect("parameter");
+                t.flatten_all().unwrap().to_vec1::<f32>().unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn values_from_a_file_leave_the_later_draws_as_they_were() {
+        let drawn = make_all(&mut Params::seeded(11));
+        // A file with a, b and c (other values): d and e are drawn as without the file.
+        let file = |v: f32| Tensor::full(v, (3, 7), &Device::Cpu).unwrap();
+        let tensors = HashMap::from([
+            ("a".to_string(), file(9.0)),
+            ("b".to_string(), file(8.0)),
+            ("c".to_string(), file(7.0)),
+        ]);
+        let source = Source {
+            path: PathBuf::from("w.safetensors"),
+            tensors,
+        };
+        let mixed = make_all(&mut Params::with_source(11, source));
+        assert_eq!(mixed[0], vec![9.0; 21]);
+        assert_eq!(mixed[1], vec![8.0; 21]);
+        assert_eq!(mixed[2], vec![7.0; 21]);
+        assert_eq!(mixed[3], drawn[3]);
+        assert_eq!(mixed[4], drawn[4]);
+        assert_ne!(drawn[3], drawn[4]);
     }
 }

@@ -27,9 +27,10 @@ impl Sample {
     }
 }
 
-/// Normalisation constants of a training split: RGB (ignoring pixels without a source), IR,
-/// the speed's scale (its largest value) and the cost.
-pub fn normalisation_of(samples: &[Sample]) -> Normalisation {
+/// Normalisation constants of a training split: RGB (ignoring pixels without a source), IR
+/// (with `ir_centred`, of each patch less its own mean), the speed's scale (its largest value)
+/// and the cost.
+pub fn normalisation_of(samples: &[Sample], ir_centred: bool) -> Normalisation {
     fn stats(values: impl Iterator<Item = f32>) -> (f32, f32) {
         let (mut n, mut s, mut s2) = (0f64, 0f64, 0f64);
         for v in values.filter(|v| v.is_finite()) {
@@ -53,7 +54,15 @@ pub fn normalisation_of(samples: &[Sample]) -> Normalisation {
         n.rgb_mean[c] = m;
         n.rgb_std[c] = s;
     }
-    (n.ir_mean, n.ir_std) = stats(samples.iter().flat_map(|x| x.ir.iter().copied()));
+    (n.ir_mean, n.ir_std) = if ir_centred {
+        let (_, std) = stats(samples.iter().flat_map(|x| {
+            let mean = x.ir.iter().map(|v| f64::from(*v)).sum::<f64>() / x.ir.len().max(1) as f64;
+            x.ir.iter().map(move |v| (f64::from(*v) - mean) as f32)
+        }));
+        (0.0, std)
+    } else {
+        stats(samples.iter().flat_map(|x| x.ir.iter().copied()))
+    };
     let vmax = samples
         .iter()
         .map(|x| x.speed_mps.abs())

@@ -110,7 +110,7 @@ pub fn build(
     train: &[Sample],
     init: Option<Source>,
 ) -> Result<(FusionNet, Params)> {
-    let config = ModelConfig::new(arch, normalisation_of(train))?;
+    let config = ModelConfig::new(arch, normalisation_of(train, arch.ir_centred))?;
     let mut params = match init {
         Some(s) => Params::with_source(arch.seed, s),
         None => Params::seeded(arch.seed),

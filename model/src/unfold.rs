@@ -43,6 +43,15 @@ impl Unfold {
         }
         Ok(())
     }
+    /// The input row [W * C] that kernel row `ky` of output row `row` (= b * Ho + oy) reads
+    /// in the channels-last image `x`, or None in the padding.
+    fn tap_row<'a>(&self, x: &'a [f32], row: usize, ky: usize) -> Option<&'a [f32]> {
+        let ho = self.out_height();
+        let (b, oy) = (row / ho, row % ho);
+        let iy = self.source(oy, ky, self.height)?;
+        let row_len = self.width * self.channels;
+        Some(&x[(b * self.height + iy) * row_len..][..row_len])
+    }
     /// The input pixel (or None in the padding) of output position (oy, ox), offset (ky, kx).
     #[inline]
     fn source(&self, o: usize, k: usize, size: usize) -> Option<usize> {
@@ -53,34 +62,75 @@ impl Unfold {
 
 /// The patch matrix [B * Ho * Wo, C * k * k] of a contiguous channels-last image x.
 pub fn im2col(g: &Unfold, x: &[f32]) -> Vec<f32> {
-    let (ho, wo, k, pl) = (g.out_height(), g.out_width(), g.kernel, g.patch_len());
-    let (c, kk, row_len) = (g.channels, k * k, g.width * g.channels);
+    let (ho, wo, pl) = (g.out_height(), g.out_width(), g.patch_len());
     let mut out = vec![0f32; g.batch * ho * wo * pl];
     // One chunk per output row of one image: disjoint writes, any thread count.
-    out.par_chunks_mut(wo * pl)
+    out.par_chunks_mut((wo * pl).max(1))
         .enumerate()
-        .for_each(|(row, chunk)| {
-            let (b, oy) = (row / ho, row % ho);
-            for ky in 0..k {
-                let Some(iy) = g.source(oy, ky, g.height) else {
+        .for_each(|(row, chunk)| im2col_row(g, x, row, chunk));
+    out
+}
+
+/// The patch matrix's rows of output row `row` (= b * Ho + oy) into `chunk` [Wo, C * k * k],
+/// which is zero where the patches reach into the padding (the caller's zeros are kept).
+pub fn im2col_row(g: &Unfold, x: &[f32], row: usize, chunk: &mut [f32]) {
+    let (wo, k, pl) = (g.out_width(), g.kernel, g.patch_len());
+    let (c, kk) = (g.channels, k * k);
+    for ky in 0..k {
+        let Some(src_row) = g.tap_row(x, row, ky) else {
+            continue;
+        };
+        for ox in 0..wo {
+            let dst = &mut chunk[ox * pl..(ox + 1) * pl];
+            for kx in 0..k {
+                let Some(ix) = g.source(ox, kx, g.width) else {
                     continue;
                 };
-                let src_row = &x[(b * g.height + iy) * row_len..][..row_len];
-                for ox in 0..wo {
-                    let dst = &mut chunk[ox * pl..(ox + 1) * pl];
-                    for kx in 0..k {
-                        let Some(ix) = g.source(ox, kx, g.width) else {
-                            continue;
-                        };
-                        let pixel = &src_row[ix * c..(ix + 1) * c];
-                        let at = ky * k + kx;
-                        for (d, v) in dst[at..].iter_mut().step_by(kk).zip(pixel) {
-                            *d = *v;
-                        }
-                    }
+                let pixel = &src_row[ix * c..(ix + 1) * c];
+                let at = ky * k + kx;
+                for (d, v) in dst[at..].iter_mut().step_by(kk).zip(pixel) {
+                    *d = *v;
                 }
             }
-        });
+        }
+    }
+}
+
+/// As [`im2col_row`], with the columns in pixel order ((ky * k + kx) * C + c, a weight
+/// permuted to [Cout, k, k, C]): each kernel row's taps are one contiguous copy of the
+/// channels-last input.
+pub fn im2col_row_hwc(g: &Unfold, x: &[f32], row: usize, chunk: &mut [f32]) {
+    let (wo, k, pl, c) = (g.out_width(), g.kernel, g.patch_len(), g.channels);
+    for ky in 0..k {
+        let Some(src_row) = g.tap_row(x, row, ky) else {
+            continue;
+        };
+        for ox in 0..wo {
+            // The taps kx whose input column lies inside the image: one run.
+            let left = (ox * g.stride) as isize - g.padding as isize;
+            let kx0 = (-left).max(0) as usize;
+            let kx1 = ((g.width as isize - left).min(k as isize)).max(0) as usize;
+            if kx0 >= kx1 {
+                continue;
+            }
+            let ix0 = (left + kx0 as isize) as usize;
+            let src = &src_row[ix0 * c..(ix0 + kx1 - kx0) * c];
+            chunk[ox * pl + (ky * k + kx0) * c..][..src.len()].copy_from_slice(src);
+        }
+    }
+}
+
+/// A weight [Cout, C, k, k] permuted to [Cout, k, k, C], the columns of [`im2col_row_hwc`].
+pub fn weight_hwc(w: &[f32], cout: usize, c: usize, k: usize) -> Vec<f32> {
+    let kk = k * k;
+    let mut out = vec![0f32; w.len()];
+    for o in 0..cout {
+        for i in 0..c {
+            for t in 0..kk {
+                out[(o * kk + t) * c + i] = w[(o * c + i) * kk + t];
+            }
+        }
+    }
     out
 }
 

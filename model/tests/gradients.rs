@@ -2,7 +2,10 @@
 //! the unfold convolution, the fused BatchNorm (with and without its ReLU), and a whole training
 //! step. The pieces take channels-last images; the tests build channels-first ones and permute.
 
+mod common;
+
 use candle_core::{Device, Tensor, Var, D};
+use common::samples;
 use irispath_model::batchnorm::BatchNorm2d;
 use irispath_model::conv::Conv2d;
 use irispath_model::maxpool::max_pool_3_2_1;
@@ -289,33 +292,21 @@ fn batch_norm_gradient_matches_finite_differences_and_updates_running_statistics
     }
 }
 
-fn samples(n: usize, px: usize, seed: u64) -> Vec<Sample> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|i| Sample {
-            rgb: (0..3 * px * px)
-                .map(|_| rng.random_range(0.0..255.0))
-                .collect(),
-            ir: (0..px * px)
-                .map(|_| rng.random_range(1000.0..2000.0))
-                .collect(),
-            speed_mps: rng.random_range(0.2..2.0),
-            cost: rng.random_range(0.0..3.0),
-            stamp_ns: i as i64,
-        })
-        .collect()
-}
-
 #[test]
 fn a_training_step_follows_the_finite_difference_gradient() {
     // 64 px and 8 samples: at 32 px layer4's BatchNorm normalises one value per sample, and the
     // loss is too ill-conditioned for float32 differences.
     let px = 64;
     let data = samples(8, px, 1);
+    // The IR counts' level kept (not the default centring): with centred patches the largest
+    // gradient of fusion.0.weight lies next to a ReLU kink, where the central difference moves
+    // with the step (0.0366 at 1e-2, 0.0299 at 2e-2 against 0.0378); the centring itself is a
+    // mean subtraction with candle's own differentiable ops (tests/ir_centred.rs checks its values).
     let arch = ArchOptions {
         variant: Variant::Fusion,
         patch_px: px,
         fourier_m: 4,
+        ir_centred: false,
         ..ArchOptions::default()
     };
     let (net, params) = build(&arch, &data, None).unwrap();

@@ -1,8 +1,8 @@
 //! `croissant.json`: the dataset card in Croissant 1.1 (MLCommons): the required dataset fields,
 //! a FileObject with its SHA-256 for each file it describes directly (release.json, every Parquet
-//! table, every run.json), FileSets for the image folders, and RecordSets for the labels and
-//! pairs tables (a field per Parquet column, typed and described from schemas/) and the run
-//! metadata.
+//! table, every run.json, the costmaps' model files), FileSets for the image and grid folders,
+//! and RecordSets for the labels, pairs and costmaps tables (a field per Parquet column, typed
+//! and described from schemas/) and the run metadata.
 
 use crate::bagit::Hashed;
 use crate::manifest::{Layout, ReleaseManifest};
@@ -12,6 +12,8 @@ use serde_json::{json, Map, Value};
 const LABELS_SCHEMA: &str = include_str!("../../schemas/labels.schema.json");
 /// The pairs table's columns (schemas/pairs.schema.json).
 const PAIRS_SCHEMA: &str = include_str!("../../schemas/pairs.schema.json");
+/// The costmaps table's columns (schemas/costmaps.schema.json).
+const COSTMAPS_SCHEMA: &str = include_str!("../../schemas/costmaps.schema.json");
 /// The run metadata (schemas/run-metadata.schema.json).
 const METADATA_SCHEMA: &str = include_str!("../../schemas/run-metadata.schema.json");
 
@@ -171,7 +173,7 @@ type FileSetRow = (
     &'static [&'static str],
 );
 
-const FILE_SETS: [FileSetRow; 12] = [
+const FILE_SETS: [FileSetRow; 16] = [
     (
         Layout::KittiRaw,
         "kitti-raw-image_00",
@@ -262,7 +264,46 @@ const FILE_SETS: [FileSetRow; 12] = [
         "image/png",
         &["data/labels/*/images/*/*.png"],
     ),
+    (
+        Layout::Costmaps,
+        "costmaps-tables",
+        "The costmaps' index tables, one Hive partition per run",
+        "application/x-parquet",
+        &["data/costmaps/run_id=*/part-0.parquet"],
+    ),
+    (
+        Layout::Costmaps,
+        "costmaps-grids",
+        "Costmaps: the cost of every patch of a pair, float32 rows x cols (NumPy .npy)",
+        "application/x-npy",
+        &["data/costmaps/run_id=*/*.npy"],
+    ),
+    (
+        Layout::Costmaps,
+        "costmaps-bev",
+        "Costmaps: the bird's-eye grid ahead of the vehicle, float32 100 x 100 (NumPy .npy)",
+        "application/x-npy",
+        &["data/costmaps/run_id=*/bev/*.npy"],
+    ),
+    (
+        Layout::Costmaps,
+        "costmaps-images",
+        "Costmaps as 16-bit PNG (<stamp>.png) and as viridis over the 8-bit IR (<stamp>_overlay.png)",
+        "image/png",
+        &["data/costmaps/run_id=*/*.png"],
+    ),
 ];
+
+/// The encoding of a file of the costmaps' model folder, by its name.
+fn model_file_format(name: &str) -> &'static str {
+    if name.ends_with(".json") {
+        "application/json"
+    } else if name.ends_with(".png") {
+        "image/png"
+    } else {
+        "application/octet-stream"
+    }
+}
 
 fn file_set(id: &str, description: &str, format: &str, includes: &[&str]) -> Value {
     json!({
@@ -297,6 +338,8 @@ pub fn croissant(
             "application/x-parquet"
         } else if n.starts_with("data/runs/") && n.ends_with("/run.json") {
             "application/json"
+        } else if let Some(file) = n.strip_prefix("data/costmaps/model/") {
+            model_file_format(file)
         } else {
             continue;
         };
@@ -325,6 +368,7 @@ pub fn croissant(
     let tables = [
         (Layout::Labels, "labels", "labels-tables", LABELS_SCHEMA, "One row per (label window, camera): the IMU-based traversability cost of the terrain under the robot and the image patch where a camera saw it (columns in schemas/labels.schema.json)."),
         (Layout::Pairs, "pairs", "pairs-tables", PAIRS_SCHEMA, "One row per RGB-IR pair (columns in schemas/pairs.schema.json)."),
+        (Layout::Costmaps, "costmaps", "costmaps-tables", COSTMAPS_SCHEMA, "One row per costmap: the baseline cost of every patch of an RGB-IR pair by the model in data/costmaps/model/ (columns in schemas/costmaps.schema.json)."),
     ];
     let mut record_sets: Vec<Value> = tables
         .into_iter()
@@ -424,6 +468,7 @@ mod tests {
         assert_eq!(c[0].0, "run_id");
         assert_eq!(c[1].1, "sc:Integer");
         assert_eq!(c[4].1, "sc:Float");
+        assert_eq!(columns(COSTMAPS_SCHEMA).len(), 20);
         let p = columns(PAIRS_SCHEMA);
         let warp = p.iter().find(|c| c.0 == "warp").expect("warp");
         assert!(warp.2, "warp is an array column");

@@ -31,6 +31,13 @@ pub enum ReleaseError {
         #[source]
         source: std::io::Error,
     },
+    /// The costmaps' model could not be trained, loaded or run.
+    #[error("{what}: {source}")]
+    Model {
+        what: String,
+        #[source]
+        source: Box<irispath_model::ModelError>,
+    },
     /// Data that does not fit together (a nuScenes table that does not parse, two different
     /// records under one token).
     #[error("{path}: {message}")]

@@ -2,7 +2,8 @@
 //! (KITTI raw drives and KITTI odometry sequences numbered in release order, nuScenes, pairs,
 //! labels), merged into one BagIt 1.0 bag `DIST/<name>-<version>/` (or one per part of a split
 //! release) with a Croissant 1.1 card and a `release.json`, archived as deterministic pax tars
-//! (optionally zstd) listed in `DIST/SHA256SUMS`.
+//! (optionally zstd) listed in `DIST/SHA256SUMS`. With the `costmaps` layout, every run's
+//! baseline costmaps follow, from a model given or trained on the release's runs.
 //!
 //! Everything is written under a staging folder in DIST and renamed into place when complete,
 //! `SHA256SUMS` last: a killed build never leaves a DIST that looks complete, and a rerun
@@ -15,6 +16,7 @@
 
 pub mod archive;
 pub mod bagit;
+pub mod costmaps;
 pub mod croissant;
 /// Why a build stopped.
 pub mod error;
@@ -46,6 +48,19 @@ pub struct BuildOptions {
     pub manifest: PathBuf,
     /// The output folder (DIST): bags, archives and SHA256SUMS go there.
     pub out: PathBuf,
+    /// The costmaps' model folder (`--model`): overrides `[costmaps] model`.
+    pub model: Option<PathBuf>,
+}
+
+impl BuildOptions {
+    /// A build of `manifest` into `out` with the model (if any) release.toml names.
+    pub fn new(manifest: impl Into<PathBuf>, out: impl Into<PathBuf>) -> BuildOptions {
+        BuildOptions {
+            manifest: manifest.into(),
+            out: out.into(),
+            model: None,
+        }
+    }
 }
 
 /// One bag and archive written.
@@ -172,10 +187,16 @@ pub fn build(
 ) -> Result<BuildSummary, ReleaseError> {
     let m = ReleaseManifest::load(&opts.manifest).map_err(refused(&opts.manifest))?;
     let release_runs = resolve::resolve_runs(&m).map_err(refused(&m.path))?;
+    let model = costmaps::given_model(&m, opts.model.as_deref());
+    let problems = costmaps::problems(&m, model.as_deref(), false);
+    if !problems.is_empty() {
+        return Err(refused(&m.path)(problems));
+    }
     let runs = open_runs(&m, &release_runs)?;
     let staging = fresh_staging(&opts.out, &m.bag_name())?;
-    let staged = stage_runs(&m, &release_runs, &runs, &staging, progress)?;
+    let mut staged = stage_runs(&m, &release_runs, &runs, &staging, progress)?;
     drop(runs);
+    costmaps::add_costmaps(&m, &mut staged, model.as_deref(), &staging, progress)?;
     assemble(
         &m,
         &staged,
@@ -219,13 +240,19 @@ pub fn build_shard(
         )]));
     }
     let m = &planned.manifest;
+    let model = costmaps::given_model(m, opts.model.as_deref());
+    let problems = costmaps::problems(m, model.as_deref(), true);
+    if !problems.is_empty() {
+        return Err(refused(&m.path)(problems));
+    }
     let release_toml = std::fs::read(&m.path).map_err(ReleaseError::io(&m.path))?;
     let release_runs = plan::shard_runs(&planned, shard);
     let runs = open_runs(m, &release_runs)?;
     let building = part::building_path(&opts.out);
     fresh_dir(&building)?;
-    let staged = stage_runs(m, &release_runs, &runs, &building.join("runs"), progress)?;
+    let mut staged = stage_runs(m, &release_runs, &runs, &building.join("runs"), progress)?;
     drop(runs);
+    costmaps::add_costmaps(m, &mut staged, model.as_deref(), &building, progress)?;
     let part_runs = staged
         .par_iter()
         .map(part::part_run)

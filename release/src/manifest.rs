@@ -23,11 +23,14 @@ pub enum Layout {
     Nuscenes,
     Pairs,
     Labels,
+    /// The fusion model's baseline costmaps of every pair, and the model.
+    Costmaps,
 }
 
 impl Layout {
-    /// Every layout, in order.
-    pub const ALL: [Layout; 5] = [
+    /// The layouts of a release.toml that names none: every layout but `costmaps`, which
+    /// trains a model (or needs one) and is asked for by name.
+    pub const DEFAULT: [Layout; 5] = [
         Layout::KittiRaw,
         Layout::KittiOdometry,
         Layout::Nuscenes,
@@ -43,6 +46,7 @@ impl Layout {
             Layout::Nuscenes => "nuscenes",
             Layout::Pairs => "pairs",
             Layout::Labels => "labels",
+            Layout::Costmaps => "costmaps",
         }
     }
 }
@@ -194,6 +198,59 @@ struct Document {
     layouts: LayoutsSection,
     #[serde(default)]
     archive: ArchiveSection,
+    #[serde(default)]
+    costmaps: CostmapsSection,
+}
+
+/// `[costmaps]`: where the costmaps' model comes from and how the costmaps are cut. Without a
+/// model, one is trained on the release's own pairs and labels with these options (the
+/// defaults of `irispath train`).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default)]
+pub struct CostmapsSection {
+    /// A model folder (`irispath train`'s output), relative to release.toml.
+    pub model: Option<String>,
+    /// Pixels between patches of the costmap grid.
+    pub stride: usize,
+    pub variant: String,
+    pub fourier: bool,
+    pub epochs: usize,
+    pub batch: usize,
+    pub lr: f64,
+    pub weight_decay: f64,
+    pub seed: u64,
+    pub patch_px: usize,
+    pub encoder_width: usize,
+    pub fourier_m: usize,
+    pub fourier_sigma: f64,
+    pub patience: usize,
+    pub val_block_s: f64,
+    pub val_fraction: f64,
+    pub ir_centred: bool,
+}
+
+impl Default for CostmapsSection {
+    fn default() -> Self {
+        CostmapsSection {
+            model: None,
+            stride: 32,
+            variant: "fusion".into(),
+            fourier: true,
+            epochs: 20,
+            batch: 16,
+            lr: 1e-3,
+            weight_decay: 0.01,
+            seed: 0,
+            patch_px: 64,
+            encoder_width: 64,
+            fourier_m: 16,
+            fourier_sigma: 10.0,
+            patience: 5,
+            val_block_s: 5.0,
+            val_fraction: 0.2,
+            ir_centred: true,
+        }
+    }
 }
 
 /// A loaded, checked release manifest.
@@ -213,10 +270,12 @@ pub struct ReleaseManifest {
     pub date_published: Date,
     pub citation: Option<String>,
     pub keywords: Vec<String>,
-    /// The layouts included, in [`Layout::ALL`] order.
+    /// The layouts included, in the enum's order.
     pub layouts: Vec<Layout>,
     pub split: Split,
     pub compression: Compression,
+    /// `[costmaps]` (its defaults when absent).
+    pub costmaps: CostmapsSection,
     /// The document as checked (JSON, keys sorted): hashed into release.json's options hash.
     pub document: Value,
 }
@@ -255,9 +314,18 @@ impl ReleaseManifest {
                 ),
             )]
         })?;
-        let mut layouts = doc.layouts.include.unwrap_or_else(|| Layout::ALL.to_vec());
+        let mut layouts = doc
+            .layouts
+            .include
+            .unwrap_or_else(|| Layout::DEFAULT.to_vec());
         layouts.sort();
         layouts.dedup();
+        if layouts.contains(&Layout::Costmaps) && !layouts.contains(&Layout::Pairs) {
+            return Err(vec![Problem::new(
+                "layouts.include",
+                "`pairs` beside `costmaps` (the costmaps are of the pairs' images, which the release carries)",
+            )]);
+        }
         Ok(ReleaseManifest {
             path: path.to_path_buf(),
             runs: doc.runs,
@@ -273,6 +341,7 @@ impl ReleaseManifest {
             layouts,
             split: doc.archive.split,
             compression: doc.archive.compression,
+            costmaps: doc.costmaps,
             document: json,
         })
     }
@@ -317,7 +386,7 @@ date_published = 2026-12-16
         let text = include_str!("../../manifests/example-release.toml");
         let m = ReleaseManifest::parse(text, Path::new("manifests/example-release.toml"))
             .expect("the example is valid");
-        assert_eq!(m.layouts, Layout::ALL.to_vec());
+        assert_eq!(m.layouts, Layout::DEFAULT.to_vec());
     }
 
     #[test]
@@ -329,7 +398,7 @@ date_published = 2026-12-16
     fn a_toml_date_is_accepted_and_defaults_apply() {
         let m = ReleaseManifest::parse(GOOD, Path::new("/x/release.toml")).expect("parses");
         assert_eq!(m.date_published.to_string(), "2026-12-16");
-        assert_eq!(m.layouts, Layout::ALL.to_vec());
+        assert_eq!(m.layouts, Layout::DEFAULT.to_vec());
         assert_eq!(m.split, Split::None);
         assert_eq!(m.compression, Compression::None);
         assert_eq!(m.bag_name(), "irispath-copernicus-1.0.0");
@@ -365,6 +434,31 @@ split = "drive"
         assert!(
             p.iter()
                 .any(|x| x.key == "release" && x.message.contains("description")),
+            "{p:?}"
+        );
+    }
+
+    #[test]
+    fn costmaps_are_asked_for_by_name_and_need_the_pairs() {
+        let text = format!(
+            "{GOOD}[layouts]\ninclude = [\"pairs\", \"labels\", \"costmaps\"]\n[costmaps]\nstride = 16\nepochs = 2\n"
+        );
+        let m = ReleaseManifest::parse(&text, Path::new("r.toml")).expect("parses");
+        assert_eq!(
+            m.layouts,
+            [Layout::Pairs, Layout::Labels, Layout::Costmaps].to_vec()
+        );
+        assert_eq!((m.costmaps.stride, m.costmaps.epochs), (16, 2));
+        assert_eq!(m.costmaps.patch_px, 64, "train's default");
+        let text = format!("{GOOD}[layouts]\ninclude = [\"labels\", \"costmaps\"]\n");
+        let p = ReleaseManifest::parse(&text, Path::new("r.toml")).expect_err("refused");
+        assert_eq!(p[0].key, "layouts.include");
+        assert!(p[0].message.contains("pairs"), "{p:?}");
+        let text = format!("{GOOD}[costmaps]\nstride = 0\nvariant = \"thermal\"\n");
+        let p = ReleaseManifest::parse(&text, Path::new("r.toml")).expect_err("refused");
+        let keys: Vec<&str> = p.iter().map(|p| p.key.as_str()).collect();
+        assert!(
+            keys.contains(&"costmaps.stride") && keys.contains(&"costmaps.variant"),
             "{p:?}"
         );
     }

@@ -3,8 +3,11 @@
 //! already numbered by release order); pairs and labels become Hive partitions
 //! (`pairs/run_id=<id>/part-0.parquet`, images beside); nuScenes files keep their names (they
 //! carry the run id or a content token) and the tables of every run in a part are merged;
-//! `runs/<id>/run.json` holds each run's metadata and reports.
+//! costmaps are Hive partitions too (`costmaps/run_id=<id>/part-0.parquet`, the grids and
+//! images beside) with the model in `costmaps/model/`; `runs/<id>/run.json` holds each run's
+//! metadata and reports.
 
+use crate::costmaps::{COSTMAPS_DIR, MODEL_COPY_DIR, MODEL_FOLDER};
 use crate::error::ReleaseError;
 use crate::manifest::{Layout, ReleaseManifest, Split};
 use crate::stage::{StagedRun, CONVERT_DIR, LABELS_DIR, PAIRS_DIR};
@@ -14,6 +17,9 @@ use serde_json::Value;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+/// The costmaps' index as `costmap` names it (the partition's `part-0.parquet` in the payload).
+const COSTMAPS_TABLE: &str = irispath_model::costmap::table::TABLE_FILE;
 
 /// Where an entry's bytes come from.
 #[derive(Clone, Debug)]
@@ -127,6 +133,28 @@ pub fn collect(runs: &[StagedRun], m: &ReleaseManifest) -> Result<Vec<Entry>, Re
                 );
             }
         }
+        if m.includes(Layout::Costmaps) {
+            for (rel, p) in rel_files(&s.dir.join(COSTMAPS_DIR))? {
+                let rel = if rel == COSTMAPS_TABLE {
+                    "part-0.parquet".to_string()
+                } else {
+                    rel
+                };
+                push(
+                    format!("costmaps/run_id={}/{rel}", s.id),
+                    Source::File(p),
+                    Some(Layout::Costmaps),
+                );
+            }
+            // Every run stages the same model: one folder of the payload (copies checked equal).
+            for (rel, p) in rel_files(&s.dir.join(MODEL_COPY_DIR))? {
+                push(
+                    format!("costmaps/{MODEL_FOLDER}/{rel}"),
+                    Source::File(p),
+                    Some(Layout::Costmaps),
+                );
+            }
+        }
         push(
             format!("runs/{}/run.json", s.id),
             Source::Bytes(Arc::new(s.run_json.clone())),
@@ -165,6 +193,8 @@ pub fn shared_file_conflicts(
             if bytes_of(e)? != first {
                 let what = if rel.starts_with("kitti-raw/") {
                     "runs of one date share one KITTI calibration"
+                } else if rel.starts_with("costmaps/model/") {
+                    "the costmaps of every run are of one model"
                 } else {
                     "one file per path"
                 };

@@ -1,7 +1,8 @@
 //! Building one run of a release into its own staging folder with the existing stages:
 //! `convert` (KITTI raw with the run's drive number, KITTI odometry with its sequence number,
 //! nuScenes), `pairs`, `labels`, the run's `run.json` and the digests of its recordings; the
-//! stages of a run run in parallel with each other (and with the other runs).
+//! stages of a run run in parallel with each other (and with the other runs). The costmaps,
+//! which may need a model trained on every run, come after (see [`crate::costmaps`]).
 
 use crate::error::ReleaseError;
 use crate::hash::digest_file;
@@ -44,6 +45,8 @@ pub struct RunCounts {
     pub pairs: Option<PairsCounts>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub labels: Option<LabelCounts>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub costmaps: Option<crate::costmaps::CostmapCounts>,
 }
 
 /// The counts of `pairs` (its summary without the machine's paths).
@@ -111,6 +114,7 @@ pub fn stage_options() -> Value {
         "convert": {"kitti_mapping": "default", "nuscenes_version": "v1.0-trainval", "keyframe_hz": 2.0, "scene_seconds": null},
         "pairs": {"warp": "ground_plane (the run's [ground] z_m)", "ir8_low_percentile": LOW_PERCENTILE, "ir8_high_percentile": HIGH_PERCENTILE},
         "labels": "defaults (the run's [ground] z_m)",
+        "costmaps": "irispath costmap with [costmaps] stride and the model [costmaps] model or --model names (its SHA-256 in each run's counts), or one trained on the release's pairs and labels with [costmaps]'s options (training.json in data/costmaps/model/)",
     })
 }
 
@@ -265,6 +269,7 @@ pub fn stage_run(
         convert: c?,
         pairs: p?,
         labels: l?,
+        costmaps: None,
     };
     Ok(StagedRun {
         run: r.clone(),

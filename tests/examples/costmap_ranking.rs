@@ -4,7 +4,11 @@
 //! cost per class, and Kendall's tau between those means and the classes' true vibration
 //! order (1: the true order). At night the RGB frame is dark (no headlights).
 //!
-//!   cargo run --release -p irispath-e2e --example costmap_ranking -- [EPOCHS 6] [ENCODER_WIDTH 16] [SECONDS 40] [LR 0.002]
+//!   cargo run --release -p irispath-e2e --example costmap_ranking -- [EPOCHS 6] [ENCODER_WIDTH 16] [SECONDS 40] [LR 0.002] [IR_CENTRED 1|0] [VARIANTS ir,rgb,fusion] [SEEDS 3]
+//!
+//! With several seeds (`3,4,5`: each the weights', the Fourier matrix's, the shuffling's and the
+//! split's), each variant is trained once per seed and the mean tau per variant and condition
+//! is printed last: a single training on this little data swings tau by +-0.4.
 
 use irispath_converters::convert::Silent;
 use irispath_converters::labels::{write_labels, LabelOptions};
@@ -103,17 +107,21 @@ fn world() -> &'static World {
     })
 }
 
-/// A model of `variant` trained on both runs.
-fn model(variant: Variant) -> PathBuf {
+/// A model of `variant` trained on both runs with `seed`.
+fn model(variant: Variant, seed: u64) -> PathBuf {
     let w = world();
-    let out = w.tmp.path().join(format!("model-{}", variant.name()));
+    let out = w
+        .tmp
+        .path()
+        .join(format!("model-{}-{seed}", variant.name()));
     let opts = FitOptions {
         arch: ArchOptions {
             variant,
             patch_px: PATCH_PX,
             encoder_width: arg(2, 16),
             fourier_m: 8,
-            seed: 3,
+            seed,
+            ir_centred: arg(5, 1u8) == 1,
             ..ArchOptions::default()
         },
         train: TrainOptions {
@@ -125,7 +133,7 @@ fn model(variant: Variant) -> PathBuf {
         },
         split: SplitOptions {
             val_fraction: 0.15,
-            seed: 3,
+            seed,
             ..SplitOptions::default()
         },
         init: None,
@@ -138,7 +146,7 @@ fn model(variant: Variant) -> PathBuf {
     )
     .expect("training");
     println!(
-        "{}: {} training and {} validation samples, {} epochs in {:.1} s, best {} (validation loss {:.3})",
+        "{} (seed {seed}): {} training and {} validation samples, {} epochs in {:.1} s, best {} (validation loss {:.3})",
         variant.name(),
         report.train_samples,
         report.val_samples,
@@ -245,12 +253,19 @@ fn kendall(scenario: &Scenario, means: &BTreeMap<u8, (usize, f64)>) -> f64 {
     concordant / pairs
 }
 
-fn report(variant: Variant) {
+/// Trains `variant` with `seed`, prints its class means and tau by day and at night; returns
+/// the two taus.
+fn report(variant: Variant, seed: u64) -> [f64; 2] {
     let w = world();
-    let m = model(variant);
-    for (name, c) in [("day", &w.day), ("night", &w.night)] {
+    let m = model(variant, seed);
+    let mut taus = [0.0; 2];
+    for (k, (name, c)) in [("day", &w.day), ("night", &w.night)]
+        .into_iter()
+        .enumerate()
+    {
         let means = class_means(variant, &m, c);
         let tau = kendall(&c.scenario, &means);
+        taus[k] = tau;
         let classes: Vec<String> = means
             .iter()
             .map(|(k, (n, mean))| {
@@ -264,6 +279,7 @@ fn report(variant: Variant) {
             classes.join(", ")
         );
     }
+    taus
 }
 
 fn main() {
@@ -273,7 +289,22 @@ fn main() {
         "day and night runs, pairs and labels: {:.1} s",
         t0.elapsed().as_secs_f64()
     );
+    let variants: String = arg(6, "ir,rgb,fusion".to_string());
+    let seeds: Vec<u64> = arg(7, "3".to_string())
+        .split(',')
+        .filter_map(|s| s.parse().ok())
+        .collect();
+    let mut means = Vec::new();
     for v in [Variant::Ir, Variant::Rgb, Variant::Fusion] {
-        report(v);
+        if !variants.split(',').any(|n| n == v.name()) {
+            continue;
+        }
+        let taus: Vec<[f64; 2]> = seeds.iter().map(|&s| report(v, s)).collect();
+        let mean = |k: usize| taus.iter().map(|t| t[k]).sum::<f64>() / taus.len().max(1) as f64;
+        means.push((v, mean(0), mean(1)));
+    }
+    println!("mean tau over seeds {seeds:?}:");
+    for (v, day, night) in means {
+        println!("  {:6} day {day:+.2} night {night:+.2}", v.name());
     }
 }

@@ -20,7 +20,7 @@ use std::sync::OnceLock;
 
 /// Image size and length of the synthetic runs: small, so the whole file stays fast.
 const RGB_SIZE: (u32, u32) = (384, 288);
-const SECONDS: f64 = 2.0;
+const SECONDS: f64 = 3.0;
 const BAG: &str = "irispath-test-1.0.0";
 
 struct Runs {
@@ -81,15 +81,7 @@ fn build_with(manifest: &Path, out: &Path, threads: usize) -> Result<BuildSummar
         .num_threads(threads)
         .build()
         .expect("pool");
-    pool.install(|| {
-        build(
-            &BuildOptions {
-                manifest: manifest.to_path_buf(),
-                out: out.to_path_buf(),
-            },
-            &Quiet,
-        )
-    })
+    pool.install(|| build(&BuildOptions::new(manifest, out), &Quiet))
 }
 
 /// The unsplit, uncompressed release built with one thread (and, for determinism, with two).
@@ -100,12 +92,15 @@ struct Built {
 
 const BOTH_RUNS: &str = r#"["runs/day/run.run.toml", "runs/night/*.toml"]"#;
 
+/// Every layout, the costmaps of a tiny model trained on the release's own runs among them.
+const COSTMAPS: &str = "[layouts]\ninclude = [\"kitti-raw\", \"kitti-odometry\", \"nuscenes\", \"pairs\", \"labels\", \"costmaps\"]\n\n[costmaps]\nstride = 16\nepochs = 2\nbatch = 4\npatch_px = 32\nencoder_width = 8\nfourier_m = 4\npatience = 2\nval_block_s = 0.5\nseed = 3\n";
+
 fn built(threads: usize) -> &'static Built {
     static ONE: OnceLock<Built> = OnceLock::new();
     static TWO: OnceLock<Built> = OnceLock::new();
     let cell = if threads == 1 { &ONE } else { &TWO };
     cell.get_or_init(|| {
-        let manifest = release_toml("release.toml", BOTH_RUNS, "");
+        let manifest = release_toml("release.toml", BOTH_RUNS, COSTMAPS);
         let dist = runs().dir.path().join(format!("dist-{threads}"));
         if threads == 2 {
             // What a killed build leaves: a staging folder with a partial file. A rerun starts
@@ -351,6 +346,19 @@ fn croissant_validates_and_loads_the_labels_rows() {
         );
     }
     assert_eq!(out["runs"], serde_json::json!(["synth-day", "synth-night"]));
+    let costmaps: usize = b
+        .summary
+        .runs
+        .iter()
+        .map(|(_, c)| c.costmaps.as_ref().expect("costmaps").costmaps)
+        .sum();
+    assert!(costmaps > 0);
+    assert_eq!(out["costmaps"]["equal"], true, "{out}");
+    assert_eq!(
+        out["costmaps"]["parquet_rows"].as_u64(),
+        Some(costmaps as u64),
+        "{out}"
+    );
 }
 
 #[test]
@@ -365,6 +373,8 @@ fn duckdb_reads_every_runs_rows_from_the_hive_partitions() {
         let pairs = counts.pairs.as_ref().expect("pairs").pairs as u64;
         assert_eq!(out["labels"][id].as_u64(), Some(labels), "{out}");
         assert_eq!(out["pairs"][id].as_u64(), Some(pairs), "{out}");
+        let costmaps = counts.costmaps.as_ref().expect("costmaps").costmaps as u64;
+        assert_eq!(out["costmaps"][id].as_u64(), Some(costmaps), "{out}");
     }
 }
 
@@ -423,6 +433,94 @@ fn nuscenes_devkit_loads_every_scene_and_pykitti_every_drive() {
 }
 
 #[test]
+fn the_costmaps_layout_carries_the_model_and_every_runs_costmaps() {
+    let b = built(1);
+    let bag = b.dist.join(BAG);
+    let data = bag.join("data");
+    let model = data.join("costmaps/model");
+    let weights = std::fs::read(model.join("model.safetensors")).expect("weights");
+    let sha = irispath_model::checkpoint::sha256_hex(&weights);
+    // The training report as the release carries it: the release's names for the tables,
+    // nothing that varies from machine to machine.
+    let report = json(&std::fs::read_to_string(model.join("training.json")).expect("report"));
+    assert_eq!(report["model_sha256"], sha.as_str());
+    assert_eq!(
+        report["data"],
+        serde_json::json!([
+            "data/pairs/run_id=synth-day",
+            "data/pairs/run_id=synth-night"
+        ])
+    );
+    for key in ["seconds", "samples_per_second", "threads"] {
+        assert!(report.get(key).is_none(), "{key} in {report}");
+    }
+    let inputs = report["load"]["inputs"].as_object().expect("inputs");
+    assert!(
+        inputs.contains_key("data/labels/run_id=synth-night/part-0.parquet"),
+        "{report}"
+    );
+    assert!(model.join("config.json").is_file() && model.join("loss.png").is_file());
+    // pyarrow and NumPy read every costmap, one model made them all.
+    let out = json(&peer("release_check.py", &["costmaps".as_ref(), os(&data)]));
+    for (id, counts) in &b.summary.runs {
+        let c = counts.costmaps.as_ref().expect("costmaps");
+        assert_eq!(c.model_sha256, sha);
+        assert_eq!(
+            out["runs"][id]["rows"].as_u64(),
+            Some(c.costmaps as u64),
+            "{out}"
+        );
+        assert_eq!(
+            out["runs"][id]["model_sha256"],
+            serde_json::json!([sha]),
+            "{out}"
+        );
+        assert!(out["runs"][id]["finite_cells"].as_u64() > Some(0), "{out}");
+    }
+    // `validate release` accepts the bag, and names what a damaged copy lacks.
+    use irispath_validate::release::{validate_release, ReleaseOptions};
+    let report = validate_release(std::slice::from_ref(&bag), &ReleaseOptions::default())
+        .expect("validation runs");
+    assert!(report.valid, "{report}");
+    let dir = tempfile::tempdir().expect("tmp");
+    let damaged = dir.path().join(BAG);
+    copy_tree(&bag, &damaged);
+    let part = damaged.join("data/costmaps/run_id=synth-day");
+    let npy = std::fs::read_dir(&part)
+        .expect("partition")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| p.extension() == Some(OsStr::new("npy")))
+        .expect("a costmap");
+    std::fs::remove_file(&npy).expect("rm");
+    let weights_path = damaged.join("data/costmaps/model/model.safetensors");
+    let mut other = weights.clone();
+    other[weights.len() - 1] ^= 1;
+    std::fs::write(&weights_path, other).expect("write");
+    let report = validate_release(std::slice::from_ref(&damaged), &ReleaseOptions::default())
+        .expect("validation runs");
+    assert!(!report.valid);
+    let part_name = damaged.display().to_string();
+    let tables: Vec<String> = report
+        .problems_of(&part_name, "tables")
+        .map(|p| format!("{}: {}", p.path, p.message))
+        .collect();
+    assert!(
+        tables.iter().any(
+            |t| t.starts_with("data/costmaps/run_id=synth-day/part-0.parquet")
+                && t.contains("not in data/costmaps/run_id=synth-day/")
+        ),
+        "{tables:?}"
+    );
+    assert!(
+        tables
+            .iter()
+            .any(|t| t.contains(&format!("model_sha256 {sha}, expected"))),
+        "{tables:?}"
+    );
+}
+
+#[test]
 fn builds_with_one_and_two_threads_are_byte_identical() {
     let (a, b) = (built(1), built(2));
     let (ta, tb) = (tree(&a.dist), tree(&b.dist));
@@ -442,7 +540,7 @@ fn split_by_run_gives_one_zstd_bag_per_run_in_a_group() {
     let manifest = release_toml(
         "release-run.toml",
         BOTH_RUNS,
-        "[archive]\nsplit = \"run\"\ncompression = \"zstd\"\n",
+        &format!("{COSTMAPS}\n[archive]\nsplit = \"run\"\ncompression = \"zstd\"\n"),
     );
     let dist = runs().dir.path().join("dist-run");
     let s = build_with(&manifest, &dist, 2).expect("build");
@@ -488,6 +586,19 @@ fn split_by_run_gives_one_zstd_bag_per_run_in_a_group() {
         )
         .expect("json");
         assert_eq!(scenes.as_array().map(Vec::len), Some(1));
+        // Its run's costmaps, and the one model of the release in every part.
+        let mut costmaps: Vec<String> = std::fs::read_dir(data.join("costmaps"))
+            .expect("costmaps")
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        costmaps.sort();
+        let id = if k == 0 { "synth-day" } else { "synth-night" };
+        assert_eq!(costmaps, ["model".to_string(), format!("run_id={id}")]);
+        let weights = std::fs::read(data.join("costmaps/model/model.safetensors")).expect("model");
+        let first = std::fs::read(s.parts[0].bag.join("data/costmaps/model/model.safetensors"))
+            .expect("model");
+        assert!(weights == first, "one model in every part");
     }
     assert_sha256sums(&dist);
     // zstd frames are written by one thread: the archives do not depend on the thread count.
@@ -614,7 +725,7 @@ fn runs_of_one_date_with_different_calibrations_are_refused_naming_both() {
 
 /// Builds every shard of `manifest` as a part under `parts/shard-K` (threads: 1, as a Slurm
 /// task with one CPU would).
-fn build_parts(manifest: &Path, parts: &Path, n: usize) -> Vec<PathBuf> {
+fn build_parts(manifest: &Path, parts: &Path, n: usize, model: Option<&Path>) -> Vec<PathBuf> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -626,8 +737,8 @@ fn build_parts(manifest: &Path, parts: &Path, n: usize) -> Vec<PathBuf> {
                 .install(|| {
                     build_shard(
                         &BuildOptions {
-                            manifest: manifest.to_path_buf(),
-                            out: out.clone(),
+                            model: model.map(Path::to_path_buf),
+                            ..BuildOptions::new(manifest, &out)
                         },
                         k,
                         n,
@@ -661,9 +772,25 @@ fn assert_same_tree(a: &Path, b: &Path, what: &str) {
 fn shards_merged_are_byte_identical_to_the_one_machine_build() {
     let manifest = runs().dir.path().join("release.toml");
     let one = built(1);
+    // A shard holds only its runs: it takes the model the one-machine build trained on all of
+    // them (and carries in its bag), and without one it is refused.
+    let model = one.dist.join(BAG).join("data/costmaps/model");
+    let refused = build_shard(
+        &BuildOptions::new(&manifest, runs().dir.path().join("sharded-refused")),
+        0,
+        2,
+        &Quiet,
+    );
+    match refused {
+        Err(ReleaseError::Refused { problems, .. }) => {
+            assert_eq!(problems[0].key, "costmaps.model", "{problems:?}");
+            assert!(problems[0].message.contains("sharded"), "{problems:?}");
+        }
+        other => panic!("a shard without a model must be refused: {other:?}"),
+    }
     for n in [1usize, 3] {
         let root = runs().dir.path().join(format!("sharded-{n}"));
-        let parts = build_parts(&manifest, &root.join("dist.parts"), n);
+        let parts = build_parts(&manifest, &root.join("dist.parts"), n, Some(&model));
         // Three shards of two runs of equal size: the first two get one run each, the last none
         // (an empty part is valid).
         let counts: Vec<usize> = parts
@@ -702,7 +829,7 @@ fn a_split_zstd_release_merges_to_the_same_bytes() {
     let root = runs().dir.path().join("sharded-split");
     let one = root.join("one");
     build_with(&manifest, &one, 2).expect("one-machine build");
-    let parts = build_parts(&manifest, &root.join("dist.parts"), 2);
+    let parts = build_parts(&manifest, &root.join("dist.parts"), 2, None);
     let dist = root.join("dist");
     let s = merge(&parts, &dist, &Quiet).expect("merge");
     assert_eq!(s.parts.len(), 2);
@@ -726,9 +853,9 @@ fn merge_refused(parts: &[PathBuf], dist: &Path) -> Vec<String> {
 #[test]
 fn merges_of_parts_that_are_not_one_whole_build_are_refused() {
     let manifest = runs().dir.path().join("release.toml");
-    let _ = built(1);
+    let model = built(1).dist.join(BAG).join("data/costmaps/model");
     let root = runs().dir.path().join("refused-merges");
-    let parts = build_parts(&manifest, &root.join("dist.parts"), 2);
+    let parts = build_parts(&manifest, &root.join("dist.parts"), 2, Some(&model));
     let dist = root.join("dist");
     let one = |text: &[String], what: &str| {
         assert_eq!(text.len(), 1, "{what}: {text:?}");
@@ -765,7 +892,7 @@ fn merges_of_parts_that_are_not_one_whole_build_are_refused() {
         .expect("toml")
         .replace("version = \"1.0.0\"", "version = \"1.0.1\"");
     std::fs::write(&other, text).expect("write");
-    let foreign = build_parts(&other, &root.join("other.parts"), 2);
+    let foreign = build_parts(&other, &root.join("other.parts"), 2, Some(&model));
     let f = one(
         &merge_refused(&[parts[0].clone(), foreign[1].clone()], &dist),
         "foreign",
@@ -774,7 +901,7 @@ fn merges_of_parts_that_are_not_one_whole_build_are_refused() {
         f.contains("a part of the same release") && f.contains("irispath-test-1.0.1"),
         "{f}"
     );
-    let three = build_parts(&manifest, &root.join("three.parts"), 3);
+    let three = build_parts(&manifest, &root.join("three.parts"), 3, Some(&model));
     let t = one(
         &merge_refused(&[parts[0].clone(), three[1].clone()], &dist),
         "other plan",
@@ -783,6 +910,31 @@ fn merges_of_parts_that_are_not_one_whole_build_are_refused() {
         t.contains("a plan of 2 shards") && t.contains("shard 1/3"),
         "{t}"
     );
+
+    // Shard 1 built with another model folder: the costmaps of one release are of one model.
+    let other_model = root.join("other-model");
+    copy_tree(&model, &other_model);
+    let report = other_model.join("training.json");
+    let mut text = std::fs::read(&report).expect("training.json");
+    text.extend_from_slice(b"\n");
+    std::fs::write(&report, text).expect("write");
+    let mixed = build_parts(&manifest, &root.join("mixed.parts"), 2, Some(&other_model));
+    match merge(
+        &[parts[0].clone(), mixed[1].clone()],
+        &root.join("mixed"),
+        &Quiet,
+    ) {
+        Err(ReleaseError::Refused { problems, .. }) => {
+            assert_eq!(problems.len(), 1, "{problems:?}");
+            assert_eq!(problems[0].key, "data/costmaps/model/training.json");
+            assert!(
+                problems[0].message.contains("of one model")
+                    && problems[0].message.contains("synth-night"),
+                "{problems:?}"
+            );
+        }
+        other => panic!("a merge of two models' costmaps must be refused: {other:?}"),
+    }
 
     // What a killed shard build leaves: its folder without part.json.
     let killed = root.join("killed");

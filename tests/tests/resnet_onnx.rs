@@ -82,7 +82,18 @@ fn features(net: &irispath_model::FusionNet, samples: &[Sample], dir: &Path) {
         .broadcast_sub(&mean)
         .and_then(|x| x.broadcast_div(&std))
         .expect("rgb");
-    let ir = ((&b.ir - f64::from(n.ir_mean)).expect("ir") / f64::from(n.ir_std)).expect("ir");
+    // The model's IR normalisation, written out here: each patch less its own mean when the
+    // model centres (the default), then the training split's constants.
+    let ir = if net.config.ir_centred {
+        let m =
+            b.ir.mean_keepdim(3)
+                .and_then(|m| m.mean_keepdim(2))
+                .expect("mean");
+        b.ir.broadcast_sub(&m).expect("centred")
+    } else {
+        b.ir.clone()
+    };
+    let ir = ((&ir - f64::from(n.ir_mean)).expect("ir") / f64::from(n.ir_std)).expect("ir");
     write_npy(&dir.join("rgb_in.npy"), &rgb);
     write_npy(&dir.join("ir_in.npy"), &ir);
     let (f_rgb, f_ir) = net.encoder_features(&b.rgb, &b.ir).expect("features");

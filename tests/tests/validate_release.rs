@@ -430,14 +430,7 @@ fn the_release_builders_output_is_valid() {
         );
         fs::write(&toml, text).expect("release.toml");
         let dist = dir.path().join(format!("dist-{name}"));
-        let summary = build(
-            &BuildOptions {
-                manifest: toml,
-                out: dist,
-            },
-            &Quiet,
-        )
-        .expect("release build");
+        let summary = build(&BuildOptions::new(toml, dist), &Quiet).expect("release build");
         let mut archives = Vec::new();
         for part in &summary.parts {
             for path in [&part.bag, &part.archive] {

@@ -1,15 +1,19 @@
 //! `irispath costmap DATA -o OUT --model MODEL`: the trained model's cost on the image-space
-//! grid of every pair, its PNGs, the bird's-eye grid and `OUT/costmaps.parquet`.
+//! grid of every pair, its PNGs, the bird's-eye grid and `OUT/costmaps.parquet`; for a
+//! release (its bag or `data/`), the same per run in `OUT/run_id=<id>/`.
 
 use crate::exit;
 use indicatif::ProgressBar;
 use irispath_model::checkpoint::load;
-use irispath_model::costmap::{write_costmaps, CostmapOptions, CostmapProgress};
+use irispath_model::costmap::{
+    write_costmaps, write_release_costmaps, CostmapOptions, CostmapProgress, CostmapSummary,
+};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A data folder holding pairs/ (irispath pairs), or a pairs folder.
+    /// A data folder holding pairs/ (irispath pairs), a pairs folder, or a release's bag or
+    /// data/ (its pairs partitions, each run's costmaps in OUT/run_id=<id>/).
     pub data: PathBuf,
     /// Output folder.
     #[arg(short = 'o', long)]
@@ -33,6 +37,30 @@ pub struct Args {
 
 struct Bar(ProgressBar);
 
+/// The summaries of a release's runs.
+fn report_runs(runs: &[(String, CostmapSummary)], json: bool) -> anyhow::Result<u8> {
+    if json {
+        let doc: serde_json::Map<String, serde_json::Value> = runs
+            .iter()
+            .map(|(id, s)| Ok((id.clone(), serde_json::to_value(s)?)))
+            .collect::<serde_json::Result<_>>()?;
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        for (id, s) in runs {
+            println!(
+                "run {id}: {}: {} costmaps of {} pairs ({} without a speed), {} patches, {} without a cost",
+                s.table.display(),
+                s.costmaps,
+                s.pairs,
+                s.without_speed,
+                s.patches,
+                s.nan_patches
+            );
+        }
+    }
+    Ok(exit::SUCCESS)
+}
+
 impl CostmapProgress for Bar {
     fn start(&self, pairs: usize) {
         self.0.set_length(pairs as u64);
@@ -50,6 +78,15 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
         speed_mps: a.speed,
     };
     let bar = Bar(crate::progress::bar("costmap", 0));
+    let table = irispath_model::costmap::pairs_dir(&a.data).join("pairs.parquet");
+    if !table.is_file() {
+        // A release: one output folder per run's partition.
+        let runs = write_release_costmaps(&a.data, &a.out, &model, &opts, &bar)?;
+        bar.0.finish_and_clear();
+        if !runs.is_empty() {
+            return report_runs(&runs, a.json);
+        }
+    }
     let summary = write_costmaps(&a.data, &a.out, &model, &opts, &bar)?;
     bar.0.finish_and_clear();
     if summary.without_speed > 0 {

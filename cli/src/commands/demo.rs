@@ -427,10 +427,11 @@ fn costmap_class_costs(
     Ok(per)
 }
 
-/// The run built into a release (BagIt bag, Croissant card, pax archive) and that release
+/// The run built into a release (BagIt bag, Croissant card, pax archive; every layout, the
+/// costmaps of the model stage's model among them) and that release
 /// validated twice: the bag folder and the archive, read as a stream; then built again as two
 /// shards (the second empty) and merged, which must give the same archives.
-fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
+fn release_stage(manifest: &Path, out: &Path, model: &Path) -> anyhow::Result<bool> {
     use irispath_release::{build, build_shard, merge, BuildOptions, Quiet, ReleaseError};
     use irispath_validate::release::{validate_release, ReleaseOptions};
     println!("== release {}", manifest.display());
@@ -439,6 +440,9 @@ fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
         .with_context(|| format!("resolving {}", manifest.display()))?;
     // A JSON string is a TOML basic string.
     let run_toml = serde_json::to_string(&run_toml.display().to_string())?;
+    let model =
+        std::fs::canonicalize(model).with_context(|| format!("resolving {}", model.display()))?;
+    let model = serde_json::to_string(&model.display().to_string())?;
     let release_toml = out.join("release.toml");
     std::fs::write(
         &release_toml,
@@ -447,14 +451,13 @@ fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
              description = \"The demo's synthetic run as a release\"\nlicense = \"CC-BY-4.0\"\n\
              url = \"https://example.org/irispath-demo\"\n\
              creators = [{{ name = \"irispath demo\", affiliation = \"irispath\" }}]\n\
-             date_published = 2026-12-16\ncitation = \"irispath demo release\"\n"
+             date_published = 2026-12-16\ncitation = \"irispath demo release\"\n\n\
+             [layouts]\ninclude = [\"kitti-raw\", \"kitti-odometry\", \"nuscenes\", \"pairs\", \"labels\", \"costmaps\"]\n\n\
+             [costmaps]\nmodel = {model}\nstride = {DEMO_STRIDE}\n"
         ),
     )
     .with_context(|| format!("writing {}", release_toml.display()))?;
-    let opts = BuildOptions {
-        manifest: release_toml,
-        out: out.join("dist"),
-    };
+    let opts = BuildOptions::new(release_toml, out.join("dist"));
     let summary = match build(&opts, &Quiet) {
         Ok(s) => s,
         Err(ReleaseError::Refused { path, problems }) => {
@@ -467,6 +470,15 @@ fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
         Err(e) => return Err(e.into()),
     };
     let mut ok = true;
+    for (id, counts) in &summary.runs {
+        if let Some(c) = &counts.costmaps {
+            println!(
+                "  run {id}: {} costmaps ({} patches) in data/costmaps/run_id={id}/, model sha256 {} in data/costmaps/model/",
+                c.costmaps, c.patches, c.model_sha256
+            );
+            ok &= c.costmaps > 0;
+        }
+    }
     for part in &summary.parts {
         println!(
             "{}: {} payload files, {} bytes; archive {} ({} bytes, sha256 {})",
@@ -486,16 +498,7 @@ fn release_stage(manifest: &Path, out: &Path) -> anyhow::Result<bool> {
     let parts: Vec<std::path::PathBuf> = (0..2)
         .map(|k| {
             let part = out.join(format!("dist.parts/shard-{k}"));
-            build_shard(
-                &BuildOptions {
-                    manifest: opts.manifest.clone(),
-                    out: part.clone(),
-                },
-                k,
-                2,
-                &Quiet,
-            )
-            .map(|_| part)
+            build_shard(&BuildOptions::new(&opts.manifest, &part), k, 2, &Quiet).map(|_| part)
         })
         .collect::<Result<_, _>>()?;
     let merged = merge(&parts, &out.join("dist-sharded"), &Quiet)?;
@@ -523,7 +526,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
     let convert_ok = convert_stage(&manifest, &a.out.join("datasets"))?;
     let (labels_ok, label_costs, scenario) = labels_stage(&manifest, &a.out)?;
     let model_ok = model_stage(&a.out, &label_costs, &scenario)?;
-    let release_ok = release_stage(&manifest, &a.out.join("release"))?;
+    let release_ok = release_stage(&manifest, &a.out.join("release"), &a.out.join("model"))?;
     let ok = !ingest_failed && run_ok && convert_ok && labels_ok && model_ok && release_ok;
     Ok(if ok {
         exit::SUCCESS

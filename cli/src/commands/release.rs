@@ -53,6 +53,10 @@ pub struct BuildArgs {
     /// Build only shard K of N (0-based, as `release plan --shards N` assigns) into the part OUT.
     #[arg(long, value_name = "K/N", value_parser = plan::parse_shard)]
     pub shard: Option<(usize, usize)>,
+    /// The costmaps layout's model folder (`irispath train`'s output), instead of `[costmaps]
+    /// model` or a model trained on the release's own pairs and labels; a sharded build needs one.
+    #[arg(long, value_name = "MODEL")]
+    pub model: Option<PathBuf>,
     /// One JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
@@ -123,8 +127,8 @@ pub fn run(action: Action) -> anyhow::Result<u8> {
     match action {
         Action::Build(a) => {
             let opts = BuildOptions {
-                manifest: a.manifest.clone(),
-                out: a.out.clone(),
+                model: a.model.clone(),
+                ..BuildOptions::new(&a.manifest, &a.out)
             };
             match a.shard {
                 Some((k, n)) => {

@@ -30,6 +30,13 @@ impl VariantArg {
     }
 }
 
+/// How the IR patches are normalised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum IrNorm {
+    Centred,
+    Absolute,
+}
+
 #[derive(clap::Args)]
 pub struct Args {
     /// Data folders, each with pairs/ (irispath pairs) and labels.parquet (irispath labels).
@@ -67,6 +74,11 @@ pub struct Args {
     /// Standard deviation of the Fourier frequencies.
     #[arg(long, default_value_t = 10.0)]
     pub fourier_sigma: f64,
+    /// centred: each IR patch less its own mean before the normalisation, so the thermal
+    /// image's absolute level (ambient temperature, day or night, the camera's drift) is left
+    /// out and its contrast kept; absolute: the raw counts' level too.
+    #[arg(long, value_enum, default_value = "centred")]
+    pub ir_norm: IrNorm,
     /// torchvision ResNet-18 weights (safetensors) to start both encoders from.
     #[arg(long)]
     pub init: Option<PathBuf>,
@@ -120,6 +132,7 @@ pub fn run(a: Args) -> anyhow::Result<u8> {
             fourier_m: a.fourier_m,
             fourier_sigma: a.fourier_sigma,
             seed: a.seed,
+            ir_centred: a.ir_norm == IrNorm::Centred,
         },
         train: TrainOptions {
             epochs: a.epochs,

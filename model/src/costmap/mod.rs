@@ -25,11 +25,16 @@ use table::{CostmapRow, TABLE_FILE};
 /// A patch whose warped RGB has no source for more than this share of its pixels has no cost
 /// in the variants that read the RGB.
 pub const MAX_MISSING_RGB: f64 = 0.5;
-/// Patches per forward pass.
-pub const INFERENCE_BATCH: usize = 16;
-/// Pairs whose patches are read, go through the network and are written together: enough
-/// patches for full batches, few enough to keep the memory small.
+/// Patches per forward pass: 64 tiles of 2x2 in the last stage's 2x2 maps (64 px patches), so
+/// that every 3x3 convolution of stride 1 is a Winograd one ([`crate::winograd::MIN_TILES`]).
+pub const INFERENCE_BATCH: usize = 64;
+/// Pairs whose patches are read, go through the network and are written together: the first
+/// group, which tells how many patches a pair has.
 pub const PAIRS_PER_GROUP: usize = 8;
+/// The patches of one group after the first (enough for full batches, few enough to keep the
+/// memory small: about 17 MB at 64 px), and at most this many pairs in one.
+pub const PATCHES_PER_GROUP: usize = 4 * INFERENCE_BATCH;
+pub const MAX_PAIRS_PER_GROUP: usize = 64;
 
 /// Options of `costmap`.
 #[derive(Clone, Debug)]
@@ -245,7 +250,41 @@ pub fn write_costmaps(
     progress: &dyn CostmapProgress,
 ) -> Result<CostmapSummary> {
     let dir = pairs_dir(data);
-    let pairs = read_pairs(&dir.join("pairs.parquet"))?;
+    let table = dir.join("pairs.parquet");
+    write_costmaps_of(&dir, &table, out, model, o, progress)
+}
+
+/// The costmaps of a release (its bag folder or `data/`): every run's pairs partition into
+/// `out/run_id=<id>/`, in run order; empty when `data` holds no pairs partition.
+pub fn write_release_costmaps(
+    data: &Path,
+    out: &Path,
+    model: &Loaded,
+    o: &CostmapOptions,
+    progress: &dyn CostmapProgress,
+) -> Result<Vec<(String, CostmapSummary)>> {
+    use crate::dataset::sources::{pairs_partitions, PARTITION_TABLE, RUN_PARTITION};
+    pairs_partitions(data)?
+        .into_iter()
+        .map(|(id, dir)| {
+            let table = dir.join(PARTITION_TABLE);
+            let run_out = out.join(format!("{RUN_PARTITION}{id}"));
+            write_costmaps_of(&dir, &table, &run_out, model, o, progress).map(|s| (id, s))
+        })
+        .collect()
+}
+
+/// Writes the costmaps of every pair of the pairs table `table` (its images and calibration in
+/// `dir`) into `out`.
+pub fn write_costmaps_of(
+    dir: &Path,
+    table: &Path,
+    out: &Path,
+    model: &Loaded,
+    o: &CostmapOptions,
+    progress: &dyn CostmapProgress,
+) -> Result<CostmapSummary> {
+    let pairs = read_pairs(table)?;
     let view = GroundView::read(&dir.join(crate::dataset::CALIBRATION_FILE))?;
     let cells = view.cell_pixels();
     let net = &model.net;
@@ -264,14 +303,18 @@ pub fn write_costmaps(
     let mut done = Vec::with_capacity(pairs.len());
     // Group by group: the patches read in parallel, one inference over all of them (full
     // batches, every core inside each), the outputs rendered and written in parallel.
-    for group in pairs.chunks(PAIRS_PER_GROUP) {
+    let mut rest: &[PairEntry] = &pairs;
+    let mut group_pairs = PAIRS_PER_GROUP;
+    while !rest.is_empty() {
+        let (group, after) = rest.split_at(group_pairs.min(rest.len()));
+        rest = after;
         let read = group
             .par_iter()
             .map(|p| -> Result<Option<(f64, PairPatches)>> {
                 let Some(speed) = o.speed_mps.or(p.speed_mps) else {
                     return Ok(None);
                 };
-                let patches = pair_patches(net, &dir, p, patch_px, o.stride, speed as f32)?;
+                let patches = pair_patches(net, dir, p, patch_px, o.stride, speed as f32)?;
                 Ok(Some((speed, patches)))
             })
             .collect::<Result<Vec<_>>>()?;
@@ -280,6 +323,12 @@ pub fn write_costmaps(
             .flatten()
             .flat_map(|(_, patches)| patches.kept.iter())
             .collect();
+        if let Some((_, first)) = read.iter().flatten().next() {
+            let per_pair = (first.rows * first.cols).max(1);
+            group_pairs = PATCHES_PER_GROUP
+                .div_ceil(per_pair)
+                .clamp(1, MAX_PAIRS_PER_GROUP);
+        }
         let all_costs = infer_refs(net, &kept)?;
         let mut at = 0;
         let jobs: Vec<(&PairEntry, Option<PairCosts>)> = group

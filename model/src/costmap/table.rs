@@ -139,3 +139,26 @@ pub fn write(path: &Path, rows: &[CostmapRow], metadata: &BTreeMap<String, Strin
     }
     crate::checkpoint::write_atomic(path, &bytes)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The table's columns are the ones schemas/costmaps.schema.json describes (a release's
+    /// Croissant card and `validate release` read that file), in its order.
+    #[test]
+    fn the_columns_are_the_schemas() {
+        let schema: serde_json::Value =
+            serde_json::from_str(include_str!("../../../schemas/costmaps.schema.json"))
+                .expect("schema");
+        let required: Vec<&str> = schema["required"]
+            .as_array()
+            .expect("required")
+            .iter()
+            .filter_map(|v| v.as_str())
+            .collect();
+        assert_eq!(required, COSTMAP_COLUMNS);
+        let props = schema["properties"].as_object().expect("properties");
+        assert_eq!(props.len(), COSTMAP_COLUMNS.len());
+    }
+}

@@ -117,3 +117,17 @@ pub fn load(dirs: &[PathBuf], patch_px: usize) -> Result<(Vec<Labelled>, LoadRep
     }
     Ok((all, report))
 }
+
+/// The samples of runs whose tables are where `sources` say (a release's staged runs), in
+/// source then label order.
+pub fn load_sources(
+    sources: &[sources::DataSource],
+    patch_px: usize,
+) -> Result<(Vec<Labelled>, LoadReport)> {
+    let mut report = LoadReport::default();
+    let mut all = Vec::new();
+    for s in sources {
+        all.extend(load_source(s, patch_px, &mut report)?);
+    }
+    Ok((all, report))
+}

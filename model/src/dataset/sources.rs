@@ -42,6 +42,28 @@ fn partitions(dir: &Path) -> Result<Vec<String>> {
     Ok(ids)
 }
 
+/// The pairs partitions of a release's `data/` (or its bag folder) `dir`: run id and folder,
+/// sorted by run id; empty when `dir` is not one.
+pub fn pairs_partitions(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let data = release_data(dir);
+    Ok(partitions(&data.join("pairs"))?
+        .into_iter()
+        .map(|id| {
+            let folder = data.join("pairs").join(format!("{RUN_PARTITION}{id}"));
+            (id, folder)
+        })
+        .collect())
+}
+
+/// A release's bag folder holds data/.
+fn release_data(dir: &Path) -> PathBuf {
+    if dir.join("data").join("pairs").is_dir() {
+        dir.join("data")
+    } else {
+        dir.to_path_buf()
+    }
+}
+
 /// The runs of the data folder `dir`.
 pub fn sources(dir: &Path) -> Result<Vec<DataSource>> {
     let folder = DataSource {
@@ -52,12 +74,7 @@ pub fn sources(dir: &Path) -> Result<Vec<DataSource>> {
     if folder.pairs_table.is_file() || folder.labels_table.is_file() {
         return Ok(vec![folder]);
     }
-    // A release's bag folder holds data/.
-    let data = if dir.join("data").join("pairs").is_dir() {
-        dir.join("data")
-    } else {
-        dir.to_path_buf()
-    };
+    let data = release_data(dir);
     let ids = partitions(&data.join("pairs"))?;
     if ids.is_empty() {
         // Neither layout: the plain one's names in the error.

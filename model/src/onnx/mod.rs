@@ -182,7 +182,17 @@ pub fn export(
         parts.push(g.mlp(&y, "rgb_mlp", true)?);
     }
     if config.variant.uses_ir() {
-        let x = g.normalise("ir", "ir", &[n.ir_mean], &[n.ir_std], false);
+        let ir = if config.ir_centred {
+            let mean = g.op(
+                "ReduceMean",
+                &["ir"],
+                &[("axes", Attr::Ints(vec![2, 3])), ("keepdims", Attr::Int(1))],
+            );
+            g.op("Sub", &["ir", &mean], &[])
+        } else {
+            "ir".to_string()
+        };
+        let x = g.normalise(&ir, "ir", &[n.ir_mean], &[n.ir_std], false);
         let y = g.resnet(&x, "ir")?;
         parts.push(g.mlp(&y, "ir_mlp", true)?);
     }

@@ -10,6 +10,7 @@
 
 mod archive;
 mod bagit;
+mod costmaps;
 mod croissant;
 mod digest;
 mod folder;

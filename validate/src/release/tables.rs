@@ -1,6 +1,7 @@
 //! What a release holds beside the layouts: the Hive-partitioned Parquet tables
-//! (`data/labels/run_id=<id>/part-0.parquet`, `data/pairs/run_id=<id>/...`) and each run's
-//! `data/runs/<id>/run.json`, checked against `release.json`'s runs.
+//! (`data/labels/run_id=<id>/part-0.parquet`, `data/pairs/run_id=<id>/...`,
+//! `data/costmaps/run_id=<id>/...` with the costmaps' own checks in [`super::costmaps`]) and each
+//! run's `data/runs/<id>/run.json`, checked against `release.json`'s runs.
 //!
 //! Each table is summarised as it passes (its columns, rows and `run_id` values; a run.json's
 //! `run_id`) and its bytes dropped, so memory holds one table at a time, not all of them.
@@ -13,6 +14,7 @@ use parquet::arrow::ProjectionMask;
 use serde_json::Value;
 
 use super::bagit::Bag;
+use super::costmaps::{self, CostmapColumns};
 use super::report::{check, Problems};
 
 /// The tag file listing the runs.
@@ -20,9 +22,10 @@ pub const RELEASE_JSON: &str = "release.json";
 /// The run metadata folder.
 const RUNS: &str = "data/runs/";
 /// The Hive-partitioned table folders: (layout name, folder, the table file in each partition).
-const PARTITIONED: [(&str, &str, &str); 2] = [
+const PARTITIONED: [(&str, &str, &str); 3] = [
     ("labels", "data/labels/", "part-0.parquet"),
     ("pairs", "data/pairs/", "part-0.parquet"),
+    ("costmaps", costmaps::FOLDER, "part-0.parquet"),
 ];
 /// The partition column.
 const RUN_ID: &str = "run_id";
@@ -39,6 +42,9 @@ pub struct ParquetSummary {
     /// The distinct values of its `run_id` column (at most [`MAX_RUN_IDS`]); None without one,
     /// Err when they cannot be read.
     pub run_ids: Option<Result<BTreeSet<String>, String>>,
+    /// A costmaps table's model hashes and file names (None for other tables, and where a
+    /// column is missing).
+    pub costmaps: Option<Result<CostmapColumns, String>>,
 }
 
 /// What is kept of a file that is summarised.
@@ -62,7 +68,12 @@ pub fn summarised(rel: &str) -> bool {
 /// The summary of `bytes`, the file at `rel`.
 pub fn summarise(rel: &str, bytes: &[u8]) -> Summary {
     if rel.ends_with(".parquet") {
-        Summary::Parquet(parquet_summary(bytes))
+        Summary::Parquet(parquet_summary(bytes).map(|mut summary| {
+            if costmaps::is_table(rel) {
+                summary.costmaps = costmaps::read_columns(bytes).transpose();
+            }
+            summary
+        }))
     } else {
         Summary::RunJson(match serde_json::from_slice::<Value>(bytes) {
             Ok(Value::Object(doc)) => Ok(doc.get(RUN_ID).and_then(Value::as_str).map(String::from)),
@@ -88,6 +99,7 @@ fn parquet_summary(bytes: &[u8]) -> Result<ParquetSummary, String> {
             columns,
             rows,
             run_ids: None,
+            costmaps: None,
         });
     };
     let mask = ProjectionMask::roots(schema, [index]);
@@ -124,6 +136,7 @@ fn parquet_summary(bytes: &[u8]) -> Result<ParquetSummary, String> {
         columns,
         rows,
         run_ids: Some(run_ids),
+        costmaps: None,
     })
 }
 
@@ -192,7 +205,12 @@ pub fn check_tables(bag: &Bag, summaries: &Summaries, fast: bool, p: &mut Proble
         .as_ref()
         .map(|r| r.iter().map(String::as_str).collect());
     for (layout, folder, table) in PARTITIONED {
-        let files: Vec<&String> = bag.files.keys().filter(|f| f.starts_with(folder)).collect();
+        // The costmaps' model folder is the layout's, not a partition.
+        let files: Vec<&String> = bag
+            .files
+            .keys()
+            .filter(|f| f.starts_with(folder) && !f.starts_with(costmaps::MODEL))
+            .collect();
         let held = match &layouts {
             Some(l) => l.iter().any(|l| l == layout),
             None => !files.is_empty(),
@@ -261,6 +279,8 @@ pub fn check_tables(bag: &Bag, summaries: &Summaries, fast: bool, p: &mut Proble
             }
         }
     }
+    let costmaps_held = layouts.as_ref().map(|l| l.iter().any(|l| l == "costmaps"));
+    costmaps::check_costmaps(bag, summaries, costmaps_held, fast, p);
     let run_files: Vec<&String> = bag.files.keys().filter(|f| f.starts_with(RUNS)).collect();
     for id in runs.iter().flatten() {
         let want = format!("{RUNS}{id}/run.json");
