@@ -1,7 +1,7 @@
 //! Speed of each convolution shape of a ResNet-18 encoder at 64 px (the eval-mode forward with
 //! a folded bias and ReLU, as `costmap` runs it), on random inputs:
-//!   RAYON_NUM_THREADS=2 cargo run --release -p irispath-model --example conv_speed -- [BATCH 64]
-//! Prints milliseconds per call (mean of 5 after one warm-up) and GFLOP/s counted as the direct
+//!   RAYON_NUM_THREADS=2 cargo run --release -p irispath-model --example conv_speed -- [BATCH 64] [REPS 10]
+//! Prints milliseconds per call (the fastest of REPS after one warm-up) and GFLOP/s counted as the direct
 //! convolution's multiply-adds (so a Winograd convolution shows its gain as a higher rate).
 
 use candle_core::{Device, Tensor};
@@ -13,6 +13,10 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(64);
+    let reps: usize = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10);
     let mut p = Params::seeded(1);
     // (name, cin, cout, k, s, pad, input hw)
     let layers = [
@@ -35,14 +39,15 @@ fn main() {
         let _ = c
             .forward_folded(&x, &c.weight, &bias, true, t.clone())
             .unwrap();
-        let reps = 5;
-        let t0 = std::time::Instant::now();
+        // The fastest of `reps` calls: on a shared machine the mean mostly measures the others.
+        let mut dt = f64::INFINITY;
         for _ in 0..reps {
+            let t0 = std::time::Instant::now();
             let _ = c
                 .forward_folded(&x, &c.weight, &bias, true, t.clone())
                 .unwrap();
+            dt = dt.min(t0.elapsed().as_secs_f64());
         }
-        let dt = t0.elapsed().as_secs_f64() / reps as f64;
         let ho = (hw + 2 * pad - k) / s + 1;
         let flop = 2.0 * (b * ho * ho * cout * cin * k * k) as f64;
         total += dt;

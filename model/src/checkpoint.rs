@@ -56,7 +56,12 @@ pub fn safetensors_bytes(tensors: &BTreeMap<String, Tensor>) -> Result<Vec<u8>> 
 /// Reads every tensor of a safetensors file.
 pub fn read_safetensors(path: &Path) -> Result<Source> {
     let bytes = std::fs::read(path).map_err(|e| ModelError::io(path, e))?;
-    let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| {
+    parse_safetensors(path, &bytes)
+}
+
+/// Every tensor of the safetensors file `path` whose bytes are `bytes`.
+fn parse_safetensors(path: &Path, bytes: &[u8]) -> Result<Source> {
+    let tensors = candle_core::safetensors::load_buffer(bytes, &Device::Cpu).map_err(|e| {
         ModelError::Format {
             path: path.to_path_buf(),
             what: format!("a safetensors file: {e}"),
@@ -127,9 +132,12 @@ pub fn load(dir: &Path) -> Result<Loaded> {
         });
     }
     let wpath = dir.join(WEIGHTS_FILE);
+    // Read once; hashed on one core while the other parses (90 MB for the fusion model).
     let bytes = std::fs::read(&wpath).map_err(|e| ModelError::io(&wpath, e))?;
-    let weights_sha256 = sha256_hex(&bytes);
-    let source = read_safetensors(&wpath)?;
+    let (weights_sha256, source) =
+        rayon::join(|| sha256_hex(&bytes), || parse_safetensors(&wpath, &bytes));
+    let source = source?;
+    drop(bytes);
     let mut params = Params::with_source(config.seed, source);
     let net = FusionNet::new(&config, &mut params)?;
     // Every tensor the network has must have come from the file.

@@ -2,8 +2,9 @@
 //! unfold and matrix multiply, the patch matrix's columns in pixel order (each kernel row's
 //! taps one copy of the input), so the product [B * Ho * Wo, Cout] is already the channels-last
 //! output; convolutions of at least 1024 output pixels by blocks of 256 whose patch matrix stays
-//! in the cache, and 3x3 convolutions of stride 1 and padding 1 by Winograd's F(2x2, 3x3)
-//! ([`crate::winograd`], 2.25 times fewer multiplications); a 1x1 convolution of stride 1 needs
+//! in the cache, and 3x3 convolutions of stride 1 and padding 1 by Winograd's F(4x4, 3x3) or,
+//! on maps smaller than 4 x 4, F(2x2, 3x3) ([`crate::winograd`], 4 or 2.25 times fewer
+//! multiplications); a 1x1 convolution of stride 1 needs
 //! no unfold at all. Its backward is its own: the patch matrix and its gradient never enter
 //! candle's graph, where every node's gradient costs a zero-filled tensor and an addition, the
 //! weight's gradient comes out in torchvision's layout without the transposes of a matmul
@@ -36,10 +37,11 @@ impl ConvOp {
     fn pointwise(&self) -> bool {
         self.g.kernel == 1 && self.g.stride == 1 && self.g.padding == 0
     }
-    /// A 3x3 convolution of stride 1 and padding 1 over enough tiles: by Winograd's F(2x2, 3x3).
+    /// A 3x3 convolution of stride 1 and padding 1 over enough tiles: by Winograd's minimal
+    /// filtering.
     fn winograd(&self) -> bool {
         winograd::applies(self.g.kernel, self.g.stride, self.g.padding)
-            && self.geometry().tiles() >= winograd::MIN_TILES
+            && self.geometry().enough_tiles()
     }
     fn geometry(&self) -> Geometry {
         Geometry {
@@ -358,7 +360,15 @@ impl Conv2d {
         }
         let (out, cin) = (weight.dim(0)?, weight.dim(1)?);
         let w = weight.flatten_all()?.to_vec1::<f32>()?;
-        Ok(Transformed::new(&w, out, cin).map(Arc::new))
+        Ok(self.transform_values(&w, out, cin))
+    }
+
+    /// [`Conv2d::transform`] of the weight values `w` [out, cin, 3, 3].
+    pub fn transform_values(&self, w: &[f32], out: usize, cin: usize) -> Option<Arc<Transformed>> {
+        if !winograd::applies(self.kernel, self.stride, self.padding) {
+            return None;
+        }
+        Transformed::new(w, out, cin).map(Arc::new)
     }
 
     fn op(&self, x: &Tensor, epilogue: Option<(Vec<f32>, bool)>) -> Result<ConvOp> {

@@ -37,9 +37,10 @@ impl FoldedConv {
         for (row, s) in w.chunks_exact_mut(per).zip(&scale) {
             row.iter_mut().for_each(|v| *v *= s);
         }
+        let transformed = conv.transform_values(&w, out, per / 9);
         let weight = Tensor::from_vec(w, conv.weight.shape(), conv.weight.device())?;
         Ok(FoldedConv {
-            transformed: conv.transform(&weight)?,
+            transformed,
             weight,
             bias: shift,
         })

@@ -123,7 +123,8 @@ impl Params {
             }
             None => Tensor::from_vec(drawn, shape, &self.device)?,
         };
-        let var = Var::from_tensor(&value.contiguous()?.copy()?)?;
+        // A variable of its own storage (`from_tensor` copies the value once).
+        let var = Var::from_tensor(&value.contiguous()?)?;
         let t = var.as_tensor().clone();
         self.vars.insert(name.to_string(), var);
         self.trainable.insert(name.to_string(), trainable);

@@ -12,6 +12,7 @@ use crate::maxpool::max_pool_3_2_1;
 use crate::params::Params;
 use crate::residual::add_relu;
 use candle_core::Tensor;
+use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 
 /// The stem's width of the published ResNet-18.
@@ -181,9 +182,10 @@ impl ResNet18 {
         let f = Arc::new(Folded {
             version,
             stem: FoldedConv::new(&self.conv1, &self.bn1)?,
+            // Each block's copies and scaling on its own core (about 0.1 s an encoder, serial).
             blocks: self
                 .blocks
-                .iter()
+                .par_iter()
                 .map(BasicBlock::fold)
                 .collect::<Result<_>>()?,
         });

@@ -1,44 +1,204 @@
 //! 3x3 convolutions of stride 1 and padding 1 (13 of the 16 3x3 convolutions of a ResNet-18
-//! encoder, and the input gradient of each) by Winograd's minimal filtering F(2x2, 3x3) (Lavin
-//! and Gray, "Fast Algorithms for Convolutional Neural Networks", CVPR 2016). Each 2x2 block of
-//! outputs comes from its 4x4 input tile d as A^T [(G g G^T) . (B^T d B)] A, so the sums over
-//! the input channels become 16 matrix multiplies [tiles, C] x [C, K]: 16 multiplications per
-//! block and channel pair where the patch-matrix convolution needs 36 (2.25 times fewer), and no
-//! patch matrix 9 times the size of the input.
+//! encoder, and the input gradient of each) by Winograd's minimal filtering (Lavin and Gray,
+//! "Fast Algorithms for Convolutional Neural Networks", CVPR 2016). Each m x m block of outputs
+//! comes from its (m + 2) x (m + 2) input tile d as A^T [(G g G^T) . (B^T d B)] A, so the sums
+//! over the input channels become (m + 2)^2 matrix multiplies [tiles, C] x [C, K], and there is
+//! no patch matrix 9 times the size of the input. F(4x4, 3x3) (36 multiplications per 16
+//! outputs and channel pair, 4 times fewer than the patch-matrix convolution's 144) on maps of
+//! at least 4 x 4; F(2x2, 3x3) (16 per 4 outputs, 2.25 times fewer) on smaller ones, where a
+//! 6 x 6 tile would be mostly padding. F(4x4, 3x3)'s transforms (points 0, +-1, +-2) lose a
+//! few more bits in float32: about 1e-6 relative on ResNet's maps, checked in the tests.
 //!
 //! Channels-last throughout ([B, H, W, C] in, [B, H, W, K] out): the transforms run along
-//! contiguous channel vectors. Each of the 16 multiplies runs on one thread and the threads
-//! share them out, so the bytes do not depend on the thread count.
+//! contiguous channel vectors, eight lanes at a time. Each multiply runs on one thread and the
+//! threads share them out, so the bytes do not depend on the thread count.
 
 use candle_core::{bail, CpuStorage, CustomOp1, Layout, Shape};
 use rayon::prelude::*;
-use std::sync::Arc;
+use std::ops::{Add, Mul, Sub};
+use std::sync::{Arc, OnceLock};
 
 /// Whether a convolution's geometry is the one this module computes.
 pub fn applies(kernel: usize, stride: usize, padding: usize) -> bool {
     kernel == 3 && stride == 1 && padding == 1
 }
 
-/// Fewer 2x2 tiles than this and the 16 multiplies are too thin: each reads its whole [C, K]
-/// weight for a few rows (measured on one core: 16 tiles of 512 channels ran at 5 GFLOP/s, 12
-/// effective, against 17 for the patch matrix's multiply; 64 tiles of 256 at 18, 40 effective,
-/// against 20).
+/// Fewer 2x2 output blocks than this and the multiplies are too thin: each reads its whole
+/// [C, K] weight for a few rows (measured on one core: 16 tiles of 512 channels ran at 5
+/// GFLOP/s, 12 effective, against 17 for the patch matrix's multiply; 64 tiles of 256 at 18, 40
+/// effective, against 20).
 pub const MIN_TILES: usize = 64;
 
-/// A 3x3 weight transformed, G g G^T per (input, output) channel pair, stored as [C, 16, K]
-/// (xi = 4 * row + column of the 4x4 transform): the right-hand sides U[xi] [C, K] of the 16
-/// multiplies, each a strided view.
+/// The Winograd tile: F(m x m, 3x3) on input tiles of (m + 2) x (m + 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tile {
+    /// F(2x2, 3x3), 4x4 input tiles.
+    F2,
+    /// F(4x4, 3x3), 6x6 input tiles.
+    F4,
+}
+
+impl Tile {
+    /// The tile for an H x W map: F(4x4) once both sides have at least 4 pixels.
+    pub fn for_map(height: usize, width: usize) -> Tile {
+        if height >= 4 && width >= 4 {
+            Tile::F4
+        } else {
+            Tile::F2
+        }
+    }
+    /// Outputs per tile side.
+    pub fn m(self) -> usize {
+        match self {
+            Tile::F2 => 2,
+            Tile::F4 => 4,
+        }
+    }
+    /// Transform elements per tile ((m + 2)^2): the number of multiplies.
+    pub fn elements(self) -> usize {
+        (self.m() + 2) * (self.m() + 2)
+    }
+}
+
+/// Channel lanes the transforms work on together (one AVX register of float32).
+const LANES: usize = 8;
+
+/// Eight channels' values of one transform element.
+#[derive(Clone, Copy)]
+struct Lanes([f32; LANES]);
+
+impl Lanes {
+    const ZERO: Lanes = Lanes([0.0; LANES]);
+    /// `n` values from `s` (the rest zero). A whole register's worth is a fixed-size copy
+    /// (one vector load); only a partial one needs a copy of variable length.
+    #[inline(always)]
+    fn load(s: &[f32], n: usize) -> Lanes {
+        if n == LANES {
+            if let Some(l) = s.first_chunk::<LANES>() {
+                return Lanes(*l);
+            }
+        }
+        let mut l = [0f32; LANES];
+        l[..n].copy_from_slice(&s[..n]);
+        Lanes(l)
+    }
+    #[inline(always)]
+    fn store(self, d: &mut [f32], n: usize) {
+        if n == LANES {
+            if let Some(l) = d.first_chunk_mut::<LANES>() {
+                *l = self.0;
+                return;
+            }
+        }
+        d[..n].copy_from_slice(&self.0[..n]);
+    }
+}
+
+impl Add for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn add(self, o: Lanes) -> Lanes {
+        Lanes(std::array::from_fn(|i| self.0[i] + o.0[i]))
+    }
+}
+
+impl Sub for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn sub(self, o: Lanes) -> Lanes {
+        Lanes(std::array::from_fn(|i| self.0[i] - o.0[i]))
+    }
+}
+
+impl Mul<f32> for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, s: f32) -> Lanes {
+        Lanes(std::array::from_fn(|i| self.0[i] * s))
+    }
+}
+
+/// What the one-dimensional transforms compute on: a float, or eight.
+trait Value: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<f32, Output = Self> {}
+impl<T: Copy + Add<Output = T> + Sub<Output = T> + Mul<f32, Output = T>> Value for T {}
+
+// The one-dimensional transforms; each two-dimensional one applies its matrix along the tile's
+// columns, then along its rows.
+
+/// B^T d, B^T = [1 0 -1 0; 0 1 1 0; 0 -1 1 0; 0 1 0 -1].
+#[inline(always)]
+fn input_f2<T: Value>([d0, d1, d2, d3]: [T; 4]) -> [T; 4] {
+    [d0 - d2, d1 + d2, d2 - d1, d1 - d3]
+}
+
+/// B^T d, B^T = [4 0 -5 0 1 0; 0 -4 -4 1 1 0; 0 4 -4 -1 1 0; 0 -2 -1 2 1 0; 0 2 -1 -2 1 0;
+/// 0 4 0 -5 0 1].
+#[inline(always)]
+fn input_f4<T: Value>([d0, d1, d2, d3, d4, d5]: [T; 6]) -> [T; 6] {
+    let (a, b) = (d4 - d2 * 4.0, d3 - d1 * 4.0);
+    let (c, e) = (d4 - d2, (d3 - d1) * 2.0);
+    [
+        d0 * 4.0 - d2 * 5.0 + d4,
+        a + b,
+        a - b,
+        c + e,
+        c - e,
+        d1 * 4.0 - d3 * 5.0 + d5,
+    ]
+}
+
+/// G g, G = [1 0 0; .5 .5 .5; .5 -.5 .5; 0 0 1].
+#[inline(always)]
+fn kernel_f2<T: Value>([g0, g1, g2]: [T; 3]) -> [T; 4] {
+    [g0, (g0 + g1 + g2) * 0.5, (g0 - g1 + g2) * 0.5, g2]
+}
+
+/// G g, G = [1/4 0 0; -1/6 -1/6 -1/6; -1/6 1/6 -1/6; 1/24 1/12 1/6; 1/24 -1/12 1/6; 0 0 1].
+#[inline(always)]
+fn kernel_f4<T: Value>([g0, g1, g2]: [T; 3]) -> [T; 6] {
+    let (s, t) = (g0 + g2, g0 * (1.0 / 24.0) + g2 * (1.0 / 6.0));
+    [
+        g0 * 0.25,
+        (s + g1) * (-1.0 / 6.0),
+        (s - g1) * (-1.0 / 6.0),
+        t + g1 * (1.0 / 12.0),
+        t - g1 * (1.0 / 12.0),
+        g2,
+    ]
+}
+
+/// A^T m, A^T = [1 1 1 0; 0 1 -1 -1].
+#[inline(always)]
+fn output_f2<T: Value>([m0, m1, m2, m3]: [T; 4]) -> [T; 2] {
+    [m0 + m1 + m2, m1 - m2 - m3]
+}
+
+/// A^T m, A^T = [1 1 1 1 1 0; 0 1 -1 2 -2 0; 0 1 1 4 4 0; 0 1 -1 8 -8 1].
+#[inline(always)]
+fn output_f4<T: Value>([m0, m1, m2, m3, m4, m5]: [T; 6]) -> [T; 4] {
+    let (a, b) = (m1 + m2, m1 - m2);
+    let (c, e) = (m3 + m4, m3 - m4);
+    [m0 + a + c, b + e * 2.0, a + c * 4.0, b + e * 8.0 + m5]
+}
+
+/// A 3x3 weight made ready for the Winograd convolution: the kernels per (input, output)
+/// channel pair, and per tile size (made on first use) G g G^T stored as [C, (m + 2)^2, K]
+/// (element xi = (m + 2) * row + column), the right-hand sides U[xi] [C, K] of the multiplies,
+/// each a strided view.
 pub struct Transformed {
-    u: Vec<f32>,
+    /// [C, K] kernels, row-major 3x3 each.
+    kernels: Vec<[f32; 9]>,
     channels: usize,
     outputs: usize,
+    f2: OnceLock<Vec<f32>>,
+    f4: OnceLock<Vec<f32>>,
 }
 
 impl Transformed {
     /// `w` [K, C, 3, 3], torchvision's layout, for the convolution itself.
     pub fn new(w: &[f32], outputs: usize, channels: usize) -> Option<Transformed> {
         (w.len() == outputs * channels * 9).then(|| {
-            Self::build(channels, outputs, |c, k| {
+            Self::with_kernels(channels, outputs, |c, k| {
                 let g = &w[(k * channels + c) * 9..][..9];
                 std::array::from_fn(|i| g[i])
             })
@@ -49,7 +209,7 @@ impl Transformed {
     /// output (K channels) correlated with each kernel turned by 180 degrees, C outputs.
     pub fn for_input_gradient(w: &[f32], outputs: usize, channels: usize) -> Option<Transformed> {
         (w.len() == outputs * channels * 9).then(|| {
-            Self::build(outputs, channels, |k, c| {
+            Self::with_kernels(outputs, channels, |k, c| {
                 let g = &w[(k * channels + c) * 9..][..9];
                 std::array::from_fn(|i| g[8 - i])
             })
@@ -57,45 +217,53 @@ impl Transformed {
     }
 
     /// `kernel(c, k)` the 3x3 kernel (row-major) from input channel c to output channel k.
-    fn build(
+    fn with_kernels(
         channels: usize,
         outputs: usize,
-        kernel: impl Fn(usize, usize) -> [f32; 9] + Sync,
+        kernel: impl Fn(usize, usize) -> [f32; 9],
     ) -> Self {
-        let mut u = vec![0f32; 16 * channels * outputs];
-        // One task per input channel: its [16, K] block.
-        u.par_chunks_mut((16 * outputs).max(1))
+        let kernels = (0..channels * outputs)
+            .map(|i| kernel(i / outputs.max(1), i % outputs.max(1)))
+            .collect();
+        Transformed {
+            kernels,
+            channels,
+            outputs,
+            f2: OnceLock::new(),
+            f4: OnceLock::new(),
+        }
+    }
+
+    /// The right-hand sides for `tile`, made on first use.
+    fn u(&self, tile: Tile) -> &[f32] {
+        match tile {
+            Tile::F2 => self.f2.get_or_init(|| self.build(kernel_f2::<f32>)),
+            Tile::F4 => self.f4.get_or_init(|| self.build(kernel_f4::<f32>)),
+        }
+    }
+
+    /// G g G^T of every kernel, `g1` the one-dimensional G.
+    fn build<const A: usize>(&self, g1: impl Fn([f32; 3]) -> [f32; A] + Sync) -> Vec<f32> {
+        let (outputs, aa) = (self.outputs, A * A);
+        let mut u = vec![0f32; aa * self.channels * outputs];
+        // One task per input channel: its [(m + 2)^2, K] block.
+        u.par_chunks_mut((aa * outputs).max(1))
             .enumerate()
             .for_each(|(c, block)| {
                 for k in 0..outputs {
-                    let g = kernel(c, k);
-                    // t = G g (4 x 3), then t G^T (4 x 4); G = [1 0 0; .5 .5 .5; .5 -.5 .5; 0 0 1].
-                    let mut t = [[0f32; 3]; 4];
-                    for j in 0..3 {
-                        let (g0, g1, g2) = (g[j], g[3 + j], g[6 + j]);
-                        t[0][j] = g0;
-                        t[1][j] = 0.5 * (g0 + g1 + g2);
-                        t[2][j] = 0.5 * (g0 - g1 + g2);
-                        t[3][j] = g2;
-                    }
-                    for (i, row) in t.iter().enumerate() {
-                        let v = [
-                            row[0],
-                            0.5 * (row[0] + row[1] + row[2]),
-                            0.5 * (row[0] - row[1] + row[2]),
-                            row[2],
-                        ];
-                        for (j, value) in v.into_iter().enumerate() {
-                            block[(4 * i + j) * outputs + k] = value;
+                    let g = self.kernels[c * outputs + k];
+                    // Columns of G g, then its rows times G^T.
+                    let cols: [[f32; A]; 3] =
+                        std::array::from_fn(|j| g1([g[j], g[3 + j], g[6 + j]]));
+                    for i in 0..A {
+                        let row = g1([cols[0][i], cols[1][i], cols[2][i]]);
+                        for (j, value) in row.into_iter().enumerate() {
+                            block[(A * i + j) * outputs + k] = value;
                         }
                     }
                 }
             });
-        Transformed {
-            u,
-            channels,
-            outputs,
-        }
+        u
     }
 
     pub fn channels(&self) -> usize {
@@ -116,24 +284,34 @@ pub struct Geometry {
 }
 
 impl Geometry {
+    pub fn tile(&self) -> Tile {
+        Tile::for_map(self.height, self.width)
+    }
     fn tile_rows(&self) -> usize {
-        self.height.div_ceil(2)
+        self.height.div_ceil(self.tile().m())
     }
     fn tile_cols(&self) -> usize {
-        self.width.div_ceil(2)
+        self.width.div_ceil(self.tile().m())
     }
     pub fn tiles(&self) -> usize {
         self.batch * self.tile_rows() * self.tile_cols()
     }
+    /// Whether the convolution has enough outputs for the Winograd multiplies to pay
+    /// ([`MIN_TILES`] blocks of 2x2).
+    pub fn enough_tiles(&self) -> bool {
+        self.batch * self.height.div_ceil(2) * self.width.div_ceil(2) >= MIN_TILES
+    }
 }
 
-/// Tiles per block of whole images, where a convolution has at least [`BLOCKED_MIN_TILES`]:
-/// the block's transformed input and products (about 1 MB each at 64 channels) stay in the
-/// caches between the transforms and the multiplies (on 2 threads, the 16 x 16 maps of 64
-/// channels of a batch of 64 patches ran at 13 GFLOP/s direct-equivalent unblocked, the smaller
-/// maps of more channels at 24-27). Constants, so the blocks do not depend on the thread count.
-pub const TILE_BLOCK: usize = 256;
-pub const BLOCKED_MIN_TILES: usize = 4 * TILE_BLOCK;
+/// Transform elements (tiles times (m + 2)^2) per block of whole images, where a convolution
+/// has at least [`BLOCKED_MIN_ELEMENTS`]: the block's transformed input and products (about 2
+/// MB each at 64 channels) stay in the caches between the transforms and the multiplies (on 2
+/// threads, the 16 x 16 maps of 64 channels of a batch of 64 patches ran at 13 GFLOP/s
+/// direct-equivalent unblocked by F(2x2), 24-27 in blocks of 4096 elements; by F(4x4) at 45-48
+/// unblocked, 56-59 in blocks of 4096, 65 in blocks of 8192 and 48-49 in blocks of 16384).
+/// Constants, so the blocks do not depend on the thread count.
+pub const BLOCK_ELEMENTS: usize = 8192;
+pub const BLOCKED_MIN_ELEMENTS: usize = 4 * BLOCK_ELEMENTS;
 
 /// The convolution of `x` [B, H, W, C] (contiguous) with `w`, stride 1, padding 1: [B, H, W, K],
 /// plus `bias` per output channel and then a ReLU if asked.
@@ -146,12 +324,13 @@ pub fn conv3x3(
     let (c, k) = (w.channels, w.outputs);
     let pixels = g.height * g.width;
     let mut out = vec![0f32; g.batch * pixels * k];
-    if g.tiles() < BLOCKED_MIN_TILES || pixels == 0 {
+    let elements = g.tile().elements();
+    if g.tiles() * elements < BLOCKED_MIN_ELEMENTS || pixels == 0 {
         conv3x3_into(g, x, w, epilogue, &mut out);
         return out;
     }
-    let per_image = g.tile_rows() * g.tile_cols();
-    let images = (TILE_BLOCK / per_image).max(1);
+    let per_image = g.tile_rows() * g.tile_cols() * elements;
+    let images = (BLOCK_ELEMENTS / per_image).max(1);
     out.par_chunks_mut(images * pixels * k)
         .zip(x.par_chunks(images * pixels * c))
         .for_each(|(dst, xb)| {
@@ -172,18 +351,34 @@ fn conv3x3_into(
     epilogue: Option<(&[f32], bool)>,
     out: &mut [f32],
 ) {
-    let (c, k) = (w.channels, w.outputs);
-    let tiles = g.tiles();
-    let v = input_transform(g, x, c);
-    // M[xi] = V[xi] U[xi]: [tiles, C] x [C, K], one multiply per task.
-    let mut m = vec![0f32; 16 * tiles * k];
+    match g.tile() {
+        Tile::F2 => {
+            let v = input_transform::<4>(g, x, w.channels, input_f2::<Lanes>);
+            let m = multiply(g, &v, w);
+            output_transform::<4, 2>(g, &m, w.outputs, epilogue, out, output_f2::<Lanes>)
+        }
+        Tile::F4 => {
+            let v = input_transform::<6>(g, x, w.channels, input_f4::<Lanes>);
+            let m = multiply(g, &v, w);
+            output_transform::<6, 4>(g, &m, w.outputs, epilogue, out, output_f4::<Lanes>)
+        }
+    }
+}
+
+/// M[xi] = V[xi] U[xi]: [tiles, C] x [C, K] for every transform element xi, one multiply per
+/// task; M is [(m + 2)^2, tiles, K].
+fn multiply(g: Geometry, v: &[f32], w: &Transformed) -> Vec<f32> {
+    let (c, k, tiles) = (w.channels, w.outputs, g.tiles());
+    let elements = g.tile().elements();
+    let u = w.u(g.tile());
+    let mut m = vec![0f32; elements * tiles * k];
     m.par_chunks_mut((tiles * k).max(1))
         .enumerate()
         .for_each(|(xi, dst)| {
-            // SAFETY: V holds `tiles` rows of 16 C (row stride 16 C, this xi's C values at
-            // offset xi C), U holds C rows of 16 K (row stride 16 K, this xi's K values at
-            // offset xi K) and dst is [tiles, K]: every index the multiply touches lies inside
-            // the three buffers, and dst is this task's own.
+            // SAFETY: V holds `tiles` rows of E C (E = elements; row stride E C, this xi's C
+            // values at offset xi C), U holds C rows of E K (row stride E K, this xi's K values
+            // at offset xi K) and dst is [tiles, K]: every index the multiply touches lies
+            // inside the three buffers, and dst is this task's own.
             unsafe {
                 gemm::gemm(
                     tiles,
@@ -195,10 +390,10 @@ fn conv3x3_into(
                     false,
                     v.as_ptr().add(xi * c),
                     1,
-                    (16 * c) as isize,
-                    w.u.as_ptr().add(xi * k),
+                    (elements * c) as isize,
+                    u.as_ptr().add(xi * k),
                     1,
-                    (16 * k) as isize,
+                    (elements * k) as isize,
                     0.0,
                     1.0,
                     false,
@@ -208,17 +403,23 @@ fn conv3x3_into(
                 )
             }
         });
-    output_transform(g, &m, k, epilogue, out)
+    m
 }
 
-/// V [tiles, 16, C]: B^T d B of every tile d (zeros outside the image, the padding),
-/// B^T = [1 0 -1 0; 0 1 1 0; 0 -1 1 0; 0 1 0 -1].
-fn input_transform(g: Geometry, x: &[f32], c: usize) -> Vec<f32> {
-    let (th, tw) = (g.tile_rows(), g.tile_cols());
-    let mut v = vec![0f32; g.tiles() * 16 * c];
+/// V [tiles, A^2, C]: B^T d B of every A x A tile d (zeros outside the image, the padding),
+/// `b1` the one-dimensional B^T.
+fn input_transform<const A: usize>(
+    g: Geometry,
+    x: &[f32],
+    c: usize,
+    b1: impl Fn([Lanes; A]) -> [Lanes; A] + Sync,
+) -> Vec<f32> {
+    let (th, tw, m) = (g.tile_rows(), g.tile_cols(), g.tile().m());
+    let aa = A * A;
+    let mut v = vec![0f32; g.tiles() * aa * c];
     let zero = vec![0f32; c];
     // One task per row of tiles of one image.
-    v.par_chunks_mut((tw * 16 * c).max(1))
+    v.par_chunks_mut((tw * aa * c).max(1))
         .enumerate()
         .for_each(|(row, dst_row)| {
             let (b, ty) = (row / th, row % th);
@@ -229,26 +430,25 @@ fn input_transform(g: Geometry, x: &[f32], c: usize) -> Vec<f32> {
                     &x[((b * g.height + iy as usize) * g.width + ix as usize) * c..][..c]
                 }
             };
-            for (tx, dst) in dst_row.chunks_exact_mut(16 * c).enumerate() {
-                let (y0, x0) = (2 * ty as isize - 1, 2 * tx as isize - 1);
-                let d: [&[f32]; 16] =
-                    std::array::from_fn(|i| pixel(y0 + (i / 4) as isize, x0 + (i % 4) as isize));
-                for ch in 0..c {
-                    let mut s = [0f32; 16];
-                    for j in 0..4 {
-                        let (d0, d1, d2, d3) =
-                            (d[j][ch], d[4 + j][ch], d[8 + j][ch], d[12 + j][ch]);
-                        s[j] = d0 - d2;
-                        s[4 + j] = d1 + d2;
-                        s[8 + j] = d2 - d1;
-                        s[12 + j] = d1 - d3;
+            for (tx, dst) in dst_row.chunks_exact_mut(aa * c).enumerate() {
+                let (y0, x0) = ((m * ty) as isize - 1, (m * tx) as isize - 1);
+                let d: [[&[f32]; A]; A] = std::array::from_fn(|i| {
+                    std::array::from_fn(|j| pixel(y0 + i as isize, x0 + j as isize))
+                });
+                for ch in (0..c).step_by(LANES) {
+                    let n = (c - ch).min(LANES);
+                    // Columns of B^T d, then its rows times B.
+                    let mut t = [[Lanes::ZERO; A]; A];
+                    for j in 0..A {
+                        let col = b1(std::array::from_fn(|i| Lanes::load(&d[i][j][ch..], n)));
+                        for (i, value) in col.into_iter().enumerate() {
+                            t[i][j] = value;
+                        }
                     }
-                    for i in 0..4 {
-                        let (s0, s1, s2, s3) = (s[4 * i], s[4 * i + 1], s[4 * i + 2], s[4 * i + 3]);
-                        dst[(4 * i) * c + ch] = s0 - s2;
-                        dst[(4 * i + 1) * c + ch] = s1 + s2;
-                        dst[(4 * i + 2) * c + ch] = s2 - s1;
-                        dst[(4 * i + 3) * c + ch] = s1 - s3;
+                    for (i, t_row) in t.into_iter().enumerate() {
+                        for (j, value) in b1(t_row).into_iter().enumerate() {
+                            value.store(&mut dst[(A * i + j) * c + ch..], n);
+                        }
                     }
                 }
             }
@@ -256,56 +456,52 @@ fn input_transform(g: Geometry, x: &[f32], c: usize) -> Vec<f32> {
     v
 }
 
-/// The outputs A^T M A of every tile, A^T = [1 1 1 0; 0 1 -1 -1], into [B, H, W, K]; the
-/// bias and ReLU applied on the way.
-fn output_transform(
+/// The outputs A^T M A of every tile into [B, H, W, K] (`a1` the one-dimensional A^T, A x A
+/// elements to M x M outputs); the bias and ReLU applied on the way.
+fn output_transform<const A: usize, const M: usize>(
     g: Geometry,
-    m: &[f32],
+    mm: &[f32],
     k: usize,
     epilogue: Option<(&[f32], bool)>,
     out: &mut [f32],
+    a1: impl Fn([Lanes; A]) -> [Lanes; M] + Sync,
 ) {
     let (th, tw, tiles) = (g.tile_rows(), g.tile_cols(), g.tiles());
-    // One task per output row: its tile row's two A^T rows, the one of this row's parity.
-    out.par_chunks_mut((g.width * k).max(1))
+    let row_len = g.width * k;
+    // One task per row of tiles of one image: its M output rows (fewer at the bottom edge).
+    out.par_chunks_mut((g.height * row_len).max(1))
         .enumerate()
-        .for_each(|(row, dst_row)| {
-            let (b, oy) = (row / g.height, row % g.height);
-            let (ty, r) = (oy / 2, oy % 2);
-            for tx in 0..tw {
-                let t = (b * th + ty) * tw + tx;
-                let mt: [&[f32]; 16] = std::array::from_fn(|xi| &m[(xi * tiles + t) * k..][..k]);
-                let ox = 2 * tx;
-                let pair = (g.width - ox).min(2);
-                let dst = &mut dst_row[ox * k..(ox + pair) * k];
-                for ch in 0..k {
-                    // This output row of A^T M (4 values), then its two columns.
-                    let q: [f32; 4] = std::array::from_fn(|j| {
-                        let (m0, m1, m2, m3) =
-                            (mt[j][ch], mt[4 + j][ch], mt[8 + j][ch], mt[12 + j][ch]);
-                        if r == 0 {
-                            m0 + m1 + m2
-                        } else {
-                            m1 - m2 - m3
-                        }
-                    });
-                    let y = [q[0] + q[1] + q[2], q[1] - q[2] - q[3]];
-                    for (s, value) in y.into_iter().take(pair).enumerate() {
-                        let value = match epilogue {
-                            Some((bias, relu)) => {
-                                let t = value + bias[ch];
-                                if relu {
-                                    t.max(0.0)
-                                } else {
-                                    t
+        .for_each(|(b, image)| {
+            image
+                .par_chunks_mut((M * row_len).max(1))
+                .enumerate()
+                .for_each(|(ty, rows)| {
+                    let rows_here = rows.len() / row_len.max(1);
+                    for tx in 0..tw {
+                        let t = (b * th + ty) * tw + tx;
+                        let ox = M * tx;
+                        let cols_here = (g.width - ox).min(M);
+                        for ch in (0..k).step_by(LANES) {
+                            let n = (k - ch).min(LANES);
+                            let mt = |xi: usize| Lanes::load(&mm[(xi * tiles + t) * k + ch..], n);
+                            // Columns of A^T M, then its rows times A.
+                            let cols: [[Lanes; M]; A] =
+                                std::array::from_fn(|j| a1(std::array::from_fn(|i| mt(A * i + j))));
+                            for r in 0..rows_here.min(M) {
+                                let y = a1(std::array::from_fn(|j| cols[j][r]));
+                                for (s, mut value) in y.into_iter().enumerate().take(cols_here) {
+                                    if let Some((bias, relu)) = epilogue {
+                                        value = value + Lanes::load(&bias[ch..], n);
+                                        if relu {
+                                            value = Lanes(value.0.map(|v| v.max(0.0)));
+                                        }
+                                    }
+                                    value.store(&mut rows[r * row_len + (ox + s) * k + ch..], n);
                                 }
                             }
-                            None => value,
-                        };
-                        dst[s * k + ch] = value;
+                        }
                     }
-                }
-            }
+                });
         });
 }
 
@@ -361,7 +557,7 @@ mod tests {
         direct_conv(x, (g.batch, g.height, g.width, c), w, k, (3, 1, 1))
     }
 
-    const SHAPES: [(usize, usize, usize, usize, usize); 7] = [
+    const SHAPES: [(usize, usize, usize, usize, usize); 10] = [
         // batch, height, width, channels, outputs: odd sizes (a half tile at the edge), a
         // single pixel, ResNet's smallest maps and a wider one.
         (2, 5, 3, 3, 4),
@@ -370,8 +566,13 @@ mod tests {
         (1, 4, 4, 16, 8),
         (2, 7, 8, 9, 6),
         (1, 16, 16, 64, 64),
-        // Blocked: 17 images of 64 tiles, blocks of 4 images and a last one of 1.
-        (17, 15, 16, 3, 5),
+        // F(4x4), blocked: 60 images of 16 tiles, blocks of 14 images and a last one of 4.
+        (60, 15, 16, 3, 5),
+        // F(2x2), blocked: 600 images of 4 tiles, blocks of 128 images and a last one of 88.
+        (600, 3, 3, 2, 3),
+        // F(4x4) beside F(2x2): a map of 4 x 3.
+        (2, 4, 3, 6, 5),
+        (2, 6, 9, 10, 12),
     ];
 
     #[test]
