@@ -1,7 +1,9 @@
 //! The 6-DoF alignment of model edges (LiDAR points on contours and reflectivity steps) with
-//! image edges: a rotation grid search on a chamfer score for the basin, then Gauss-Newton on
-//! point-to-edge distances along the image edge normal with Tukey weights, over shrinking
-//! association gates; the uncertainty from a tile bootstrap of the last linearisation.
+//! image edges: a rotation grid search on a chamfer score for the basin, a translation grid
+//! (each shift with the rotation that keeps the model where it was, so that only the parallax
+//! between near and far edges changes), then Gauss-Newton on point-to-edge distances along the
+//! image edge normal with Tukey weights, over shrinking association gates; the uncertainty from
+//! a tile bootstrap of the last linearisation.
 //!
 //! Pose updates are left-multiplied in the camera frame: T <- exp(delta) T, delta = (v, w)
 //! with v a translation and w a rotation vector, both in the camera's axes.
@@ -162,6 +164,88 @@ pub fn grid_basins(
             exp(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z)) * pose
         })
         .collect()
+}
+
+/// A grid of camera translations, each with the rotation that keeps the model's centroid
+/// where it was: a translation error of the guess is mostly absorbed by a rotation (the
+/// rotation search finds that one), and what is left is the parallax between near and far
+/// edges, which this grid looks for.
+#[derive(Clone, Copy, Debug)]
+pub struct TranslationGrid {
+    /// Half width along each camera axis, metres.
+    pub half_m: f64,
+    /// Step, metres.
+    pub step_m: f64,
+    /// Scale of the chamfer score, pixels.
+    pub sigma_px: f64,
+}
+
+/// The best translation of `pose` on `grid` (with its centroid-keeping rotation) by the
+/// chamfer score; `pose` itself where nothing scores better.
+pub fn translation_search(
+    model: &[ModelEdge],
+    map: &EdgeMap,
+    camera: &Projector<'_>,
+    pose: &Isometry3<f64>,
+    grid: &TranslationGrid,
+) -> Isometry3<f64> {
+    let stride = model.len().div_ceil(SEARCH_EDGES).max(1);
+    let in_view: Vec<Vector3<f64>> = model
+        .iter()
+        .step_by(stride)
+        .map(|m| (pose * m.point).coords)
+        .filter(|p| p.z > 0.0)
+        .collect();
+    if in_view.is_empty() {
+        return *pose;
+    }
+    let centroid = in_view.iter().sum::<Vector3<f64>>() / in_view.len() as f64;
+    if centroid.norm_squared() <= 0.0 {
+        return *pose;
+    }
+    let n = (grid.half_m / grid.step_m).round() as i32;
+    let offsets: Vec<Vector3<f64>> = (-n..=n)
+        .flat_map(|i| (-n..=n).flat_map(move |j| (-n..=n).map(move |k| (i, j, k))))
+        .map(|(i, j, k)| Vector3::new(f64::from(i), f64::from(j), f64::from(k)) * grid.step_m)
+        .collect();
+    let candidate = |t: &Vector3<f64>| shifted_keeping(pose, t, &centroid);
+    use rayon::prelude::*;
+    let best = offsets
+        .par_iter()
+        .enumerate()
+        .map(|(idx, t)| {
+            let s = score(model, stride, map, camera, &candidate(t), grid.sigma_px);
+            (s, idx)
+        })
+        // Best first, ties in grid order: deterministic whatever the thread count.
+        .reduce_with(|a, b| match a.0.total_cmp(&b.0) {
+            std::cmp::Ordering::Less => b,
+            std::cmp::Ordering::Greater => a,
+            std::cmp::Ordering::Equal => {
+                if a.1 <= b.1 {
+                    a
+                } else {
+                    b
+                }
+            }
+        });
+    let unmoved = score(model, stride, map, camera, pose, grid.sigma_px);
+    match best {
+        Some((s, idx)) if s > unmoved => candidate(&offsets[idx]),
+        _ => *pose,
+    }
+}
+
+/// `pose` moved by `t` (camera axes) and turned so that the camera-frame point `centroid`
+/// keeps its direction to first order: the point moves by t + w x c, and w = (t x c) / |c|^2
+/// cancels the part of t across c.
+pub fn shifted_keeping(
+    pose: &Isometry3<f64>,
+    t: &Vector3<f64>,
+    centroid: &Vector3<f64>,
+) -> Isometry3<f64> {
+    let w = t.cross(centroid) / centroid.norm_squared();
+    exp(&Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z)) * pose
 }
 
 /// One associated model edge, linearised.
@@ -369,4 +453,32 @@ pub fn assess(
         residual_px,
         correspondences: rows.len(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_shift_keeps_the_centroid_in_view_and_moves_the_near_against_the_far() {
+        let pose = Isometry3::translation(0.1, -0.2, 0.05);
+        let centroid = Vector3::new(0.3, -0.2, 3.0);
+        let t = Vector3::new(0.04, -0.03, 0.02);
+        let moved = shifted_keeping(&pose, &t, &centroid);
+        // The centroid, carried back to the pose's input frame and through the moved pose.
+        let at = |p: &Isometry3<f64>, c: &Vector3<f64>| {
+            let x = pose.inverse() * Point3::from(*c);
+            (p * x).coords
+        };
+        let dir = |v: Vector3<f64>| v / v.norm();
+        let kept = dir(at(&moved, &centroid)).dot(&dir(centroid));
+        // Second order only: 1 - cos is about (|t| / |c|)^2 / 2 at most.
+        assert!(1.0 - kept < 1e-4, "{kept}");
+        // A point twice as near along the same ray moves across it: the parallax is left.
+        let near = centroid * 0.5;
+        let across = 1.0 - dir(at(&moved, &near)).dot(&dir(near));
+        assert!(across > 10.0 * (1.0 - kept), "{across} vs {kept}");
+        // No shift, no change.
+        assert_eq!(shifted_keeping(&pose, &Vector3::zeros(), &centroid), pose);
+    }
 }

@@ -2,7 +2,8 @@
 //! estimate, and the uncertainty of the result.
 
 use crate::align::{
-    assess, delta_between, grid_basins, grid_search, refine, support, Alignment, SearchGrid,
+    assess, delta_between, grid_basins, grid_search, refine, support, translation_search,
+    Alignment, SearchGrid, TranslationGrid,
 };
 use crate::edges::{edge_map, EdgeMap};
 use crate::image::Gray;
@@ -36,6 +37,13 @@ const BOOTSTRAP_TILE_SHARE: f64 = 0.2;
 const LAST_LEVEL_CHANGE_SIGMAS: f64 = 0.5;
 /// Rival basins with at least this share of the chosen one's support count in its sigma.
 const RIVAL_SUPPORT_SHARE: f64 = 0.5;
+/// The translation grids (half width, step; metres) tried at the first level, from each
+/// candidate basin (the guess may be 10 cm off, which the rotation search mostly absorbs),
+/// and at each later level.
+const WIDE_SHIFTS: (f64, f64) = (0.12, 0.03);
+const NEAR_SHIFTS: (f64, f64) = (0.04, 0.01);
+/// Scale of the translation grids' chamfer score, in association gates.
+const SHIFT_SIGMA_GATES: f64 = 0.8;
 
 /// What the estimation of one pair needs.
 pub struct PairInput<'a> {
@@ -114,6 +122,39 @@ impl<'a> Setup<'a> {
         )
     }
 
+    /// `pose` (refined at this level) and its support, or the pose refined again from its
+    /// best translation on `shifts` (half width, step) where that one is better supported.
+    fn try_shift(
+        &self,
+        pose: Isometry3<f64>,
+        gate: f64,
+        map: &EdgeMap,
+        &(half_m, step_m): &(f64, f64),
+        scale: f64,
+    ) -> (f64, Isometry3<f64>) {
+        let model = self.model_at(&pose, scale);
+        let s = support(&model, map, &self.camera, &pose, gate);
+        let shifts = TranslationGrid {
+            half_m,
+            step_m,
+            sigma_px: SHIFT_SIGMA_GATES * gate,
+        };
+        let shifted = translation_search(&model, map, &self.camera, &pose, &shifts);
+        if shifted == pose {
+            return (s, pose);
+        }
+        let Some(p2) = self.run_level(shifted, gate, map, scale) else {
+            return (s, pose);
+        };
+        let s2 = support(&self.model_at(&p2, scale), map, &self.camera, &p2, gate);
+        tracing::debug!("translation search: support {s:.1} -> {s2:.1}");
+        if s2 > s {
+            (s2, p2)
+        } else {
+            (s, pose)
+        }
+    }
+
     fn run_level(
         &self,
         pose: Isometry3<f64>,
@@ -180,7 +221,7 @@ pub fn basins(input: &PairInput<'_>) -> Result<Basins, EstimateFailure> {
         let Some(pose) = setup.run_level(start, gate0, &map0, scale) else {
             continue;
         };
-        let s = support(&setup.model_at(&pose, scale), &map0, camera, &pose, gate0);
+        let (s, pose) = setup.try_shift(pose, gate0, &map0, &WIDE_SHIFTS, scale);
         candidates.push((s, pose));
     }
     if candidates.is_empty() {
@@ -207,6 +248,7 @@ pub fn finish(
         pose = setup
             .run_level(pose, gate, &m, scale)
             .ok_or(EstimateFailure::Lost)?;
+        pose = setup.try_shift(pose, gate, &m, &NEAR_SHIFTS, scale).1;
         last = Some((gate, m));
     }
     let (last_gate, map) = last.ok_or(EstimateFailure::Lost)?;

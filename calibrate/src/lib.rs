@@ -6,7 +6,9 @@
 //! through gaps removed, holes filled), and the model edges of the rendering (occluding
 //! contours, and for RGB reflectivity steps) are aligned with the edges of the camera's mean
 //! frame: a rotation grid search on a chamfer score, then Gauss-Newton on point-to-edge
-//! distances with Tukey weights over shrinking gates, re-rendering at every estimate. Whole
+//! distances with Tukey weights over shrinking gates, re-rendering at every estimate; at each
+//! gate a translation grid (shifts with the rotation that keeps the model in view, so only the
+//! near-far parallax changes) is tried, and kept where the edges support it better. Whole
 //! edges and visibility are used, no descriptors: thermal and LiDAR reflectivity share no
 //! texture. RGB from IR is composed through the LiDAR; where both cameras are calibrated
 //! against one LiDAR, their candidate basins are chosen together, by how well the two images'
