@@ -96,6 +96,14 @@ pub struct SearchGrid {
     pub sigma_px: f64,
 }
 
+/// The points (i, j, k) step of the lattice |i|, |j| <= n, |k| <= nz, in grid order.
+fn lattice(n: i32, nz: i32, step: f64) -> Vec<Vector3<f64>> {
+    (-n..=n)
+        .flat_map(|i| (-n..=n).flat_map(move |j| (-nz..=nz).map(move |k| (i, j, k))))
+        .map(|(i, j, k)| Vector3::new(f64::from(i), f64::from(j), f64::from(k)) * step)
+        .collect()
+}
+
 /// The best rotation of `pose` about the camera centre on `grid` by the chamfer score.
 pub fn grid_search(
     model: &[ModelEdge],
@@ -131,10 +139,7 @@ pub fn grid_basins(
     let stride = model.len().div_ceil(SEARCH_EDGES).max(1);
     let n = (half_deg / step_deg).round() as i32;
     let nr = (half_roll_deg / step_deg).round() as i32;
-    let candidates: Vec<Vector3<f64>> = (-n..=n)
-        .flat_map(|i| (-n..=n).flat_map(move |j| (-nr..=nr).map(move |k| (i, j, k))))
-        .map(|(i, j, k)| Vector3::new(f64::from(i), f64::from(j), f64::from(k)) * step_deg)
-        .collect();
+    let candidates = lattice(n, nr, step_deg);
     use rayon::prelude::*;
     let mut scored: Vec<(f64, usize)> = candidates
         .par_iter()
@@ -204,10 +209,7 @@ pub fn translation_search(
         return *pose;
     }
     let n = (grid.half_m / grid.step_m).round() as i32;
-    let offsets: Vec<Vector3<f64>> = (-n..=n)
-        .flat_map(|i| (-n..=n).flat_map(move |j| (-n..=n).map(move |k| (i, j, k))))
-        .map(|(i, j, k)| Vector3::new(f64::from(i), f64::from(j), f64::from(k)) * grid.step_m)
-        .collect();
+    let offsets = lattice(n, n, grid.step_m);
     let candidate = |t: &Vector3<f64>| shifted_keeping(pose, t, &centroid);
     use rayon::prelude::*;
     let best = offsets
