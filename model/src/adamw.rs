@@ -104,15 +104,7 @@ impl InplaceOp2 for Update<'_> {
                 m.len()
             )
         }
-        let Constants {
-            decay,
-            b1,
-            b2,
-            lr,
-            eps,
-            bc1,
-            bc2,
-        } = self.k;
+        let k = self.k;
         theta
             .par_chunks_mut(CHUNK)
             .zip(m.par_chunks_mut(CHUNK))
@@ -120,11 +112,11 @@ impl InplaceOp2 for Update<'_> {
             .zip(g.par_chunks(CHUNK))
             .for_each(|(((t, m), v), g)| {
                 for i in 0..t.len() {
-                    m[i] = b1 * m[i] + (1.0 - b1) * g[i];
-                    v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
-                    let mh = m[i] as f64 / bc1;
-                    let vh = v[i] as f64 / bc2;
-                    t[i] = t[i] * decay - (lr * mh / (vh.sqrt() + eps)) as f32;
+                    m[i] = k.b1 * m[i] + (1.0 - k.b1) * g[i];
+                    v[i] = k.b2 * v[i] + (1.0 - k.b2) * g[i] * g[i];
+                    let mh = m[i] as f64 / k.bc1;
+                    let vh = v[i] as f64 / k.bc2;
+                    t[i] = t[i] * k.decay - (k.lr * mh / (vh.sqrt() + k.eps)) as f32;
                 }
             });
         Ok(())
@@ -155,19 +147,14 @@ impl AdamW {
     pub fn step(&mut self, grads: &GradStore) -> Result<()> {
         self.step += 1;
         let c = self.config;
-        let bc1 = 1.0 - c.beta1.powi(self.step);
-        let bc2 = 1.0 - c.beta2.powi(self.step);
-        let decay = (1.0 - c.lr * c.weight_decay) as f32;
-        let (b1, b2) = (c.beta1 as f32, c.beta2 as f32);
-        let (lr, eps) = (c.lr, c.eps);
         let k = Constants {
-            decay,
-            b1,
-            b2,
-            lr,
-            eps,
-            bc1,
-            bc2,
+            decay: (1.0 - c.lr * c.weight_decay) as f32,
+            b1: c.beta1 as f32,
+            b2: c.beta2 as f32,
+            lr: c.lr,
+            eps: c.eps,
+            bc1: 1.0 - c.beta1.powi(self.step),
+            bc2: 1.0 - c.beta2.powi(self.step),
         };
         for s in &mut self.slots {
             let Some(g) = grads.get(s.var.as_tensor()) else {
