@@ -35,7 +35,7 @@ fn main() {
         let c = Conv2d::new(&mut p, &format!("c{i}"), cin, cout, k, s, pad).unwrap();
         let x = Tensor::randn(0f32, 1.0, (b, hw, hw, cin), &Device::Cpu).unwrap();
         let bias = vec![0.1f32; cout];
-        let t = c.transform(&c.weight).unwrap();
+        let t = c.prepare(&c.weight).unwrap();
         let _ = c
             .forward_folded(&x, &c.weight, &bias, true, t.clone())
             .unwrap();

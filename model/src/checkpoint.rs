@@ -6,7 +6,8 @@ use crate::config::{ModelConfig, CONFIG_FORMAT};
 use crate::error::{ModelError, Result};
 use crate::network::FusionNet;
 use crate::params::{Params, Source};
-use candle_core::{DType, Device, Tensor};
+use crate::weights::read_weights;
+use candle_core::{DType, Tensor};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -55,22 +56,7 @@ pub fn safetensors_bytes(tensors: &BTreeMap<String, Tensor>) -> Result<Vec<u8>> 
 
 /// Reads every tensor of a safetensors file.
 pub fn read_safetensors(path: &Path) -> Result<Source> {
-    let bytes = std::fs::read(path).map_err(|e| ModelError::io(path, e))?;
-    parse_safetensors(path, &bytes)
-}
-
-/// Every tensor of the safetensors file `path` whose bytes are `bytes`.
-fn parse_safetensors(path: &Path, bytes: &[u8]) -> Result<Source> {
-    let tensors = candle_core::safetensors::load_buffer(bytes, &Device::Cpu).map_err(|e| {
-        ModelError::Format {
-            path: path.to_path_buf(),
-            what: format!("a safetensors file: {e}"),
-        }
-    })?;
-    Ok(Source {
-        path: path.to_path_buf(),
-        tensors,
-    })
+    read_weights(path).map(|(source, _)| source)
 }
 
 /// SHA-256 (hex) of bytes.
@@ -132,14 +118,17 @@ pub fn load(dir: &Path) -> Result<Loaded> {
         });
     }
     let wpath = dir.join(WEIGHTS_FILE);
-    // Read once; hashed on one core while the other parses (90 MB for the fusion model).
-    let bytes = std::fs::read(&wpath).map_err(|e| ModelError::io(&wpath, e))?;
-    let (weights_sha256, source) =
-        rayon::join(|| sha256_hex(&bytes), || parse_safetensors(&wpath, &bytes));
-    let source = source?;
-    drop(bytes);
+    // One pass: hashed on one core while the other decodes (90 MB for the fusion model).
+    let t0 = std::time::Instant::now();
+    let (source, weights_sha256) = read_weights(&wpath)?;
+    let t1 = std::time::Instant::now();
     let mut params = Params::with_source(config.seed, source);
     let net = FusionNet::new(&config, &mut params)?;
+    tracing::trace!(
+        read_s = (t1 - t0).as_secs_f64(),
+        build_s = t1.elapsed().as_secs_f64(),
+        "model read"
+    );
     // Every tensor the network has must have come from the file.
     if let Some(missing) = params.missing_from_source().into_iter().next() {
         return Err(ModelError::Weights {

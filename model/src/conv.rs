@@ -27,9 +27,19 @@ struct ConvOp {
     /// Inference with BatchNorm folded in: a per-output-channel bias added and, if set, a ReLU,
     /// in place on the product (no backward: `forward_folded` applies it without one).
     epilogue: Option<(Vec<f32>, bool)>,
-    /// The weight already transformed for the Winograd convolution (inference keeps it with
-    /// the folded weights); made from the weight on each call where absent.
-    transformed: Option<Arc<Transformed>>,
+    /// The weight already made ready (inference keeps it with the folded weights); made from
+    /// the weight on each call where absent.
+    prepared: Option<Prepared>,
+}
+
+/// A convolution's weight made ready for its algorithm once (inference), instead of on every
+/// call.
+#[derive(Clone)]
+pub enum Prepared {
+    /// Transformed for the Winograd convolution.
+    Winograd(Arc<Transformed>),
+    /// Permuted to [out, k, k, in], the columns of the pixel-order unfold.
+    PixelOrder(Arc<Vec<f32>>),
 }
 
 impl ConvOp {
@@ -95,10 +105,14 @@ impl CustomOp2 for ConvOp {
             bail!("conv: {} biases for {n} outputs", b.len())
         }
         let y = if self.winograd() {
-            let t = match &self.transformed {
-                Some(t) if t.channels() == g.channels && t.outputs() == n => t.clone(),
-                Some(_) => bail!("conv: a transformed weight of another shape than {n} x {k}"),
-                None => match Transformed::new(w, n, g.channels) {
+            let t = match &self.prepared {
+                Some(Prepared::Winograd(t)) if t.channels() == g.channels && t.outputs() == n => {
+                    t.clone()
+                }
+                Some(Prepared::Winograd(_)) => {
+                    bail!("conv: a transformed weight of another shape than {n} x {k}")
+                }
+                Some(Prepared::PixelOrder(_)) | None => match Transformed::new(w, n, g.channels) {
                     Some(t) => Arc::new(t),
                     None => bail!("conv: a 3x3 weight of {n} x {k} expected"),
                 },
@@ -114,6 +128,18 @@ impl CustomOp2 for ConvOp {
             }
             y
         } else {
+            let permuted;
+            let w = match &self.prepared {
+                Some(Prepared::PixelOrder(p)) if p.len() == n * k => p.as_slice(),
+                Some(Prepared::PixelOrder(_)) => {
+                    bail!("conv: a permuted weight of another shape than {n} x {k}")
+                }
+                // No weight prepared, or a Winograd one's on a map of too few tiles.
+                _ => {
+                    permuted = weight_hwc(w, n, g.channels, g.kernel);
+                    &permuted
+                }
+            };
             unfolded(&g, x, w, n, epilogue)
         };
         Ok((CpuStorage::F32(y), out_shape))
@@ -172,9 +198,9 @@ impl CustomOp2 for ConvOp {
 const BLOCK_ROWS: usize = 256;
 const BLOCKED_MIN_ROWS: usize = 4 * BLOCK_ROWS;
 
-/// The convolution of `x` with `w` [n, patch_len] as unfold and matrix multiply, the patch
-/// matrix's columns in pixel order (each kernel row's taps one copy of the channels-last input;
-/// the weight permuted to match), the bias and ReLU of the epilogue applied in place. With at
+/// The convolution of `x` with `w` [n, patch_len] (permuted to [n, k, k, C], [`weight_hwc`])
+/// as unfold and matrix multiply, the patch matrix's columns in pixel order (each kernel row's
+/// taps one copy of the channels-last input), the bias and ReLU of the epilogue applied in place. With at
 /// least [`BLOCKED_MIN_ROWS`] output pixels, by blocks of whole output rows, each unfolded
 /// into its own patch matrix and multiplied on one thread; else the whole patch matrix at once
 /// and one multiply on every thread.
@@ -187,7 +213,6 @@ fn unfolded(
 ) -> Vec<f32> {
     let (wo, pl) = (g.out_width(), g.patch_len());
     let rows = g.batch * g.out_height();
-    let w = weight_hwc(w, n, g.channels, g.kernel);
     let mut out = vec![0f32; rows * wo * n];
     if rows * wo < BLOCKED_MIN_ROWS {
         let mut cols = vec![0f32; rows * wo * pl];
@@ -195,7 +220,7 @@ fn unfolded(
             .enumerate()
             .for_each(|(r, chunk)| im2col_row_hwc(g, x, r, chunk));
         // SAFETY: as in the blocked multiply below, for all rows at once.
-        unsafe { multiply(rows * wo, n, pl, &mut out, &cols, &w, all_threads()) };
+        unsafe { multiply(rows * wo, n, pl, &mut out, &cols, w, all_threads()) };
         if let Some((bias, relu)) = epilogue {
             add_bias(&mut out, bias, relu);
         }
@@ -213,7 +238,7 @@ fn unfolded(
                 im2col_row_hwc(g, x, first + r, chunk);
             }
             // SAFETY: cols is [here * wo, pl], w [n, pl] and dst [here * wo, n].
-            unsafe { multiply(here * wo, n, pl, dst, cols, &w, gemm::Parallelism::None) };
+            unsafe { multiply(here * wo, n, pl, dst, cols, w, gemm::Parallelism::None) };
             if let Some((bias, relu)) = epilogue {
                 add_bias_rows(dst, bias, relu);
             }
@@ -337,38 +362,48 @@ impl Conv2d {
 
     /// This convolution's geometry with `weight` [out, in, k, k] (the BatchNorm after it
     /// folded in) and `bias` [out], then a ReLU if `relu`: inference only, no gradient.
-    /// `transformed` is the folded weight made ready for the Winograd convolution
-    /// ([`Conv2d::transform`]), where this convolution is one.
+    /// `prepared` is the folded weight made ready ([`Conv2d::prepare`]; made on the call
+    /// where None).
     pub fn forward_folded(
         &self,
         x: &Tensor,
         weight: &Tensor,
         bias: &[f32],
         relu: bool,
-        transformed: Option<Arc<Transformed>>,
+        prepared: Option<Prepared>,
     ) -> Result<Tensor> {
         let mut op = self.op(x, Some((bias.to_vec(), relu)))?;
-        op.transformed = transformed;
+        op.prepared = prepared;
         Ok(x.contiguous()?.apply_op2_no_bwd(weight, &op)?)
     }
 
-    /// `weight` (of this convolution's shape) transformed for the Winograd convolution, if this
-    /// convolution is a 3x3 of stride 1 and padding 1.
-    pub fn transform(&self, weight: &Tensor) -> Result<Option<Arc<Transformed>>> {
-        if !winograd::applies(self.kernel, self.stride, self.padding) {
-            return Ok(None);
-        }
+    /// `weight` (of this convolution's shape) made ready for this convolution's algorithm:
+    /// transformed for a Winograd one (a 3x3 of stride 1 and padding 1; used where a map has
+    /// enough tiles), permuted to pixel order for an unfolded one; None for a pointwise one
+    /// (which reads the weight as it is).
+    pub fn prepare(&self, weight: &Tensor) -> Result<Option<Prepared>> {
         let (out, cin) = (weight.dim(0)?, weight.dim(1)?);
         let w = weight.flatten_all()?.to_vec1::<f32>()?;
-        Ok(self.transform_values(&w, out, cin))
+        Ok(self.prepare_values(&w, out, cin))
     }
 
-    /// [`Conv2d::transform`] of the weight values `w` [out, cin, 3, 3].
-    pub fn transform_values(&self, w: &[f32], out: usize, cin: usize) -> Option<Arc<Transformed>> {
-        if !winograd::applies(self.kernel, self.stride, self.padding) {
+    /// [`Conv2d::prepare`] of the weight values `w` [out, cin, k, k].
+    pub fn prepare_values(&self, w: &[f32], out: usize, cin: usize) -> Option<Prepared> {
+        if w.len() != out * cin * self.kernel * self.kernel {
             return None;
         }
-        Transformed::new(w, out, cin).map(Arc::new)
+        if winograd::applies(self.kernel, self.stride, self.padding) {
+            Transformed::new(w, out, cin).map(|t| Prepared::Winograd(Arc::new(t)))
+        } else if self.kernel == 1 && self.stride == 1 && self.padding == 0 {
+            None
+        } else {
+            Some(Prepared::PixelOrder(Arc::new(weight_hwc(
+                w,
+                out,
+                cin,
+                self.kernel,
+            ))))
+        }
     }
 
     fn op(&self, x: &Tensor, epilogue: Option<(Vec<f32>, bool)>) -> Result<ConvOp> {
@@ -386,7 +421,7 @@ impl Conv2d {
             cout: self.weight.dim(0)?,
             input_grad: self.input_grad,
             epilogue,
-            transformed: None,
+            prepared: None,
         })
     }
 }
@@ -427,16 +462,17 @@ mod tests {
             let want = direct_conv(&xv, (b, h, w, cin), &wv, cout, (k, s, p));
             let err = worst(&values(conv.forward(&x)), &want);
             assert!(err < 1e-4, "case {i}: {err}");
-            // Folded: the bias and ReLU on the way out, with and without the transformed weight.
+            // Folded: the bias and ReLU on the way out, with and without the prepared weight.
             let bias = random(cout, 50 + i as u64);
             let want: Vec<f32> = want
                 .iter()
                 .enumerate()
                 .map(|(j, e)| (e + bias[j % cout]).max(0.0))
                 .collect();
-            let t = conv.transform(&conv.weight).unwrap();
-            for transformed in [t, None] {
-                let y = values(conv.forward_folded(&x, &conv.weight, &bias, true, transformed));
+            let prepared = conv.prepare(&conv.weight).unwrap();
+            assert_eq!(prepared.is_none(), k == 1 && s == 1, "case {i}");
+            for prepared in [prepared, None] {
+                let y = values(conv.forward_folded(&x, &conv.weight, &bias, true, prepared));
                 let err = worst(&y, &want);
                 assert!(err < 1e-4, "case {i} folded: {err}");
             }

@@ -2,22 +2,21 @@
 //! y = conv(x) scale + shift per output channel, which is the convolution with each output
 //! channel's weights times its scale, plus the shift as a bias, so inference is convolution,
 //! bias and ReLU in one pass and the norm's own pass over the activation (and its output
-//! tensor) is gone. The folded weights (and their Winograd transforms) are made once per model
-//! and weights version ([`crate::version`]), not per batch.
+//! tensor) is gone. The folded weights (and their Winograd transforms or pixel-order
+//! permutations) are made once per model and weights version ([`crate::version`]), not per
+//! batch.
 
 use crate::batchnorm::BatchNorm2d;
-use crate::conv::Conv2d;
+use crate::conv::{Conv2d, Prepared};
 use crate::error::{ModelError, Result};
-use crate::winograd::Transformed;
 use candle_core::Tensor;
-use std::sync::Arc;
 
 /// A convolution with the BatchNorm after it folded in.
 pub struct FoldedConv {
     weight: Tensor,
     bias: Vec<f32>,
-    /// The folded weight transformed for the Winograd convolution, where the convolution is one.
-    transformed: Option<Arc<Transformed>>,
+    /// The folded weight made ready for the convolution's algorithm.
+    prepared: Option<Prepared>,
 }
 
 impl FoldedConv {
@@ -37,10 +36,10 @@ impl FoldedConv {
         for (row, s) in w.chunks_exact_mut(per).zip(&scale) {
             row.iter_mut().for_each(|v| *v *= s);
         }
-        let transformed = conv.transform_values(&w, out, per / 9);
+        let prepared = conv.prepare_values(&w, out, conv.weight.dim(1)?);
         let weight = Tensor::from_vec(w, conv.weight.shape(), conv.weight.device())?;
         Ok(FoldedConv {
-            transformed,
+            prepared,
             weight,
             bias: shift,
         })
@@ -48,6 +47,6 @@ impl FoldedConv {
 
     /// `conv`'s geometry with the folded weights, then the ReLU if `relu`.
     pub fn forward(&self, conv: &Conv2d, x: &Tensor, relu: bool) -> Result<Tensor> {
-        conv.forward_folded(x, &self.weight, &self.bias, relu, self.transformed.clone())
+        conv.forward_folded(x, &self.weight, &self.bias, relu, self.prepared.clone())
     }
 }

@@ -29,6 +29,7 @@ pub mod threads;
 pub mod train;
 pub mod unfold;
 pub mod version;
+pub mod weights;
 pub mod winograd;
 
 pub use config::{ArchOptions, ModelConfig, Normalisation, Variant};

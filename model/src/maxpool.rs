@@ -22,6 +22,26 @@ fn out_len(n: usize) -> usize {
     (n - 1) / 2 + 1
 }
 
+/// The contiguous float32 input of a pool of `dims` (B, H, W, C), H and W at least 1.
+fn input<'a>(
+    s: &'a CpuStorage,
+    l: &Layout,
+    dims: (usize, usize, usize, usize),
+) -> candle_core::Result<&'a [f32]> {
+    let (b, h, w, c) = dims;
+    let CpuStorage::F32(v) = s else {
+        bail!("max pool: float32 input expected")
+    };
+    let Some((start, end)) = l.contiguous_offsets() else {
+        bail!("max pool: contiguous input expected")
+    };
+    let x = &v[start..end];
+    if x.len() != b * h * w * c || h == 0 || w == 0 {
+        bail!("max pool: input {:?} does not fit {dims:?}", l.dims())
+    }
+    Ok(x)
+}
+
 impl CustomOp1 for MaxPoolOp {
     fn name(&self) -> &'static str {
         "max-pool-3-2-1"
@@ -29,18 +49,11 @@ impl CustomOp1 for MaxPoolOp {
 
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> candle_core::Result<(CpuStorage, Shape)> {
         let (b, h, w, c) = self.dims;
-        let CpuStorage::F32(v) = s else {
-            bail!("max pool: float32 input expected")
-        };
-        let Some((start, end)) = l.contiguous_offsets() else {
-            bail!("max pool: contiguous input expected")
-        };
-        let x = &v[start..end];
-        if x.len() != b * h * w * c || h == 0 || w == 0 || x.len() > u32::MAX as usize {
+        let x = input(s, l, self.dims)?;
+        if x.len() > u32::MAX as usize {
             bail!(
-                "max pool: input {:?} does not fit {:?}",
-                l.dims(),
-                self.dims
+                "max pool: {} values, more than its indices can hold",
+                x.len()
             )
         }
         let (ho, wo) = (out_len(h), out_len(w));
@@ -121,6 +134,57 @@ pub fn max_pool_3_2_1(x: &Tensor) -> Result<Tensor> {
     Ok(x.contiguous()?.apply_op1(op)?)
 }
 
+/// The pool for inference: no indices kept, no backward; each output pixel's channels the
+/// maximum over its window in one vectorisable pass (the first pixel copied, then each other
+/// taken where strictly greater, as the training forward chooses).
+struct MaxPoolEval {
+    dims: (usize, usize, usize, usize),
+}
+
+impl CustomOp1 for MaxPoolEval {
+    fn name(&self) -> &'static str {
+        "max-pool-3-2-1-eval"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> candle_core::Result<(CpuStorage, Shape)> {
+        let (b, h, w, c) = self.dims;
+        let x = input(s, l, self.dims)?;
+        let (ho, wo) = (out_len(h), out_len(w));
+        let mut y = vec![0f32; b * ho * wo * c];
+        y.par_chunks_mut((wo * c).max(1))
+            .enumerate()
+            .for_each(|(row, yr)| {
+                let (bi, oy) = (row / ho, row % ho);
+                let rows = (2 * oy).saturating_sub(1)..(2 * oy + 2).min(h);
+                for (ox, yo) in yr.chunks_exact_mut(c).enumerate() {
+                    let cols = (2 * ox).saturating_sub(1)..(2 * ox + 2).min(w);
+                    let mut first = true;
+                    for iy in rows.clone() {
+                        let line = &x[(bi * h + iy) * w * c..][..w * c];
+                        for ix in cols.clone() {
+                            let px = &line[ix * c..][..c];
+                            if first {
+                                yo.copy_from_slice(px);
+                                first = false;
+                            } else {
+                                for (m, v) in yo.iter_mut().zip(px) {
+                                    *m = if *v > *m { *v } else { *m };
+                                }
+                            }
+                        }
+                    }
+                }
+            });
+        Ok((CpuStorage::F32(y), Shape::from((b, ho, wo, c))))
+    }
+}
+
+/// [`max_pool_3_2_1`] for inference (no gradient; the same values).
+pub fn max_pool_3_2_1_eval(x: &Tensor) -> Result<Tensor> {
+    let op = MaxPoolEval { dims: x.dims4()? };
+    Ok(x.contiguous()?.apply_op1_no_bwd(&op)?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,6 +244,8 @@ mod tests {
             let old = nine_views(x.as_tensor());
             assert_eq!(ours.dims(), old.dims());
             assert_eq!(values(&ours), values(&old));
+            let eval = max_pool_3_2_1_eval(x.as_tensor()).unwrap();
+            assert_eq!(values(&eval), values(&old));
             // A weighted sum, so each output's gradient differs.
             let k: Vec<f32> = (0..ours.elem_count()).map(|i| 1.0 + i as f32).collect();
             let k = Tensor::from_vec(k, ours.shape(), &Device::Cpu).unwrap();

@@ -8,7 +8,7 @@ use crate::batchnorm::BatchNorm2d as BatchNorm;
 use crate::conv::Conv2d;
 use crate::error::Result;
 use crate::fold::FoldedConv;
-use crate::maxpool::max_pool_3_2_1;
+use crate::maxpool::{max_pool_3_2_1, max_pool_3_2_1_eval};
 use crate::params::Params;
 use crate::residual::add_relu;
 use candle_core::Tensor;
@@ -150,7 +150,7 @@ impl ResNet18 {
         let f = self.folded()?;
         let x = x.permute((0, 2, 3, 1))?.contiguous()?;
         let mut y = f.stem.forward(&self.conv1, &x, true)?;
-        y = max_pool_3_2_1(&y)?;
+        y = max_pool_3_2_1_eval(&y)?;
         for (b, fb) in self.blocks.iter().zip(&f.blocks) {
             y = b.forward_folded(fb, &y)?;
         }
@@ -179,6 +179,7 @@ impl ResNet18 {
         if let Some(f) = slot.as_ref().filter(|f| f.version == version) {
             return Ok(f.clone());
         }
+        let t0 = std::time::Instant::now();
         let f = Arc::new(Folded {
             version,
             stem: FoldedConv::new(&self.conv1, &self.bn1)?,
@@ -189,6 +190,7 @@ impl ResNet18 {
                 .map(BasicBlock::fold)
                 .collect::<Result<_>>()?,
         });
+        tracing::trace!(seconds = t0.elapsed().as_secs_f64(), "norms folded");
         *slot = Some(f.clone());
         Ok(f)
     }

@@ -18,7 +18,7 @@ use crate::network::FusionNet;
 use crate::sample::{batch, Sample};
 use ground::{GroundView, BEV_CELLS, BEV_CELL_M, BEV_X_MIN_M, BEV_Y_MIN_M};
 use rayon::prelude::*;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use table::{CostmapRow, TABLE_FILE};
 
@@ -100,9 +100,15 @@ pub fn infer(net: &FusionNet, samples: &[Sample]) -> Result<Vec<f32>> {
 pub fn infer_refs(net: &FusionNet, samples: &[&Sample]) -> Result<Vec<f32>> {
     let mut costs = Vec::with_capacity(samples.len());
     for refs in samples.chunks(INFERENCE_BATCH) {
+        let t0 = std::time::Instant::now();
         let b = batch(refs, &net.config.normalisation, patch_side(refs))?;
         let y = net.forward(&b.rgb, &b.ir, &b.speed)?;
         costs.extend(y.flatten_all()?.to_vec1::<f32>()?);
+        tracing::trace!(
+            patches = refs.len(),
+            seconds = t0.elapsed().as_secs_f64(),
+            "batch inferred"
+        );
     }
     Ok(costs)
 }
@@ -227,6 +233,89 @@ pub fn pair_costmap(
     Ok((patches.rows, patches.cols, costmap_of(&patches, &costs)))
 }
 
+/// What every pair's outputs share.
+struct WrittenAs<'a> {
+    patch_px: usize,
+    stride: usize,
+    png_scale: f64,
+    overlay_range: (f32, f32),
+    cells: &'a [Option<(usize, usize)>],
+    model_sha256: &'a str,
+    variant: &'a str,
+}
+
+/// Renders and writes one pair's costmap (its 8-bit IR at `ir8`): the table's row, the
+/// number of cells and of cells without a cost.
+fn write_pair(
+    out: &Path,
+    ir8: &Path,
+    p: &PairEntry,
+    r: PairCosts,
+    a: &WrittenAs,
+) -> Result<(CostmapRow, usize, usize)> {
+    let PairCosts {
+        speed,
+        rows,
+        cols,
+        costs,
+    } = r;
+    let ir8 = read_ir(ir8)?;
+    let (w, h) = (ir8.width, ir8.height);
+    let grey: Vec<u8> = ir8.counts.iter().map(|c| (*c).min(255) as u8).collect();
+    let px = grid::pixel_costs(&costs, (rows, cols), (w, h), a.patch_px, a.stride);
+    let bev = ground::bev(a.cells, &px, w);
+    let stamp = p.ir_stamp_ns;
+    let (min, max, mean) = stats(&costs);
+    let row = CostmapRow {
+        run_id: p.run_id.clone(),
+        ir_stamp_ns: stamp,
+        npy_path: format!("{stamp}.npy"),
+        png_path: format!("{stamp}.png"),
+        overlay_path: format!("{stamp}_overlay.png"),
+        bev_path: format!("bev/{stamp}.npy"),
+        rows,
+        cols,
+        patch_px: a.patch_px,
+        stride: a.stride,
+        speed_mps: speed,
+        png_scale: a.png_scale,
+        bev_cell_m: BEV_CELL_M,
+        bev_x_min_m: BEV_X_MIN_M,
+        bev_y_min_m: BEV_Y_MIN_M,
+        model_sha256: a.model_sha256.to_string(),
+        variant: a.variant.to_string(),
+        min,
+        max,
+        mean,
+    };
+    write_atomic(
+        &out.join(&row.npy_path),
+        &npy::npy_f32(&[rows, cols], &costs),
+    )?;
+    write_atomic(
+        &out.join(&row.png_path),
+        &render::costmap_png(&costs, rows, cols, a.png_scale)?,
+    )?;
+    write_atomic(
+        &out.join(&row.overlay_path),
+        &render::overlay_png(&grey, &px, w, h, a.overlay_range)?,
+    )?;
+    write_atomic(
+        &out.join(&row.bev_path),
+        &npy::npy_f32(&[BEV_CELLS, BEV_CELLS], &bev),
+    )?;
+    let nan = costs.iter().filter(|c| c.is_nan()).count();
+    Ok((row, costs.len(), nan))
+}
+
+/// Seconds spent reading patches, in the network and writing outputs.
+#[derive(Default)]
+struct Phases {
+    read: f64,
+    infer: f64,
+    write: f64,
+}
+
 fn stats(costs: &[f32]) -> (f64, f64, f64) {
     let finite: Vec<f64> = costs
         .iter()
@@ -300,14 +389,30 @@ pub fn write_costmaps_of(
     let range = render::overlay_range(&net.config.normalisation);
     std::fs::create_dir_all(out.join("bev")).map_err(|e| ModelError::io(out, e))?;
     progress.start(pairs.len());
+    let written_as = WrittenAs {
+        patch_px,
+        stride: o.stride,
+        png_scale: scale,
+        overlay_range: range,
+        cells: &cells,
+        model_sha256: &model.weights_sha256,
+        variant: net.config.variant.name(),
+    };
     let mut done = Vec::with_capacity(pairs.len());
-    // Group by group: the patches read in parallel, one inference over all of them (full
-    // batches, every core inside each), the outputs rendered and written in parallel.
+    // Group by group: the patches read in parallel and queued; every full batch of the queue
+    // through the network (every core inside each), the rest kept for the next group (the
+    // last group's all at once); the pairs whose patches all have their costs rendered and
+    // written in parallel, in pair order.
     let mut rest: &[PairEntry] = &pairs;
     let mut group_pairs = PAIRS_PER_GROUP;
+    let mut queue: VecDeque<(&PairEntry, Option<(f64, PairPatches)>)> = VecDeque::new();
+    // The costs of the queue's first kept patches, in order.
+    let mut costs: Vec<f32> = Vec::new();
+    let mut phases = Phases::default();
     while !rest.is_empty() {
         let (group, after) = rest.split_at(group_pairs.min(rest.len()));
         rest = after;
+        let t0 = std::time::Instant::now();
         let read = group
             .par_iter()
             .map(|p| -> Result<Option<(f64, PairPatches)>> {
@@ -318,111 +423,68 @@ pub fn write_costmaps_of(
                 Ok(Some((speed, patches)))
             })
             .collect::<Result<Vec<_>>>()?;
-        let kept: Vec<&Sample> = read
-            .iter()
-            .flatten()
-            .flat_map(|(_, patches)| patches.kept.iter())
-            .collect();
         if let Some((_, first)) = read.iter().flatten().next() {
             let per_pair = (first.rows * first.cols).max(1);
             group_pairs = PATCHES_PER_GROUP
                 .div_ceil(per_pair)
                 .clamp(1, MAX_PAIRS_PER_GROUP);
         }
-        let all_costs = infer_refs(net, &kept)?;
-        let mut at = 0;
-        let jobs: Vec<(&PairEntry, Option<PairCosts>)> = group
+        queue.extend(group.iter().zip(read));
+        let t1 = std::time::Instant::now();
+        let waiting: Vec<&Sample> = queue
             .iter()
-            .zip(read)
-            .map(|(p, r)| {
-                let r = r.map(|(speed, patches)| {
-                    let n = patches.kept.len();
-                    let mine = &all_costs[at.min(all_costs.len())..(at + n).min(all_costs.len())];
-                    at += n;
-                    PairCosts {
-                        speed,
-                        rows: patches.rows,
-                        cols: patches.cols,
-                        costs: costmap_of(&patches, mine),
-                    }
-                });
-                (p, r)
-            })
+            .filter_map(|(_, r)| r.as_ref())
+            .flat_map(|(_, patches)| patches.kept.iter())
+            .skip(costs.len())
             .collect();
+        let now = if rest.is_empty() {
+            waiting.len()
+        } else {
+            waiting.len() / INFERENCE_BATCH * INFERENCE_BATCH
+        };
+        costs.extend(infer_refs(net, &waiting[..now])?);
+        let t2 = std::time::Instant::now();
+        // The pairs at the front whose kept patches all have costs.
+        let mut jobs = Vec::new();
+        while let Some((_, r)) = queue.front() {
+            let n = r.as_ref().map_or(0, |(_, patches)| patches.kept.len());
+            if n > costs.len() {
+                break;
+            }
+            let Some((p, r)) = queue.pop_front() else {
+                break;
+            };
+            let mine: Vec<f32> = costs.drain(..n).collect();
+            let r = r.map(|(speed, patches)| PairCosts {
+                speed,
+                rows: patches.rows,
+                cols: patches.cols,
+                costs: costmap_of(&patches, &mine),
+            });
+            jobs.push((p, r));
+        }
         let written = jobs
             .into_par_iter()
-            .map(|(p, r)| -> Result<Option<(CostmapRow, usize, usize)>> {
-                let Some(PairCosts {
-                    speed,
-                    rows,
-                    cols,
-                    costs,
-                }) = r
-                else {
-                    progress.pair_done();
-                    return Ok(None);
+            .map(|(p, r)| {
+                let row = match r {
+                    Some(r) => Some(write_pair(out, &dir.join(&p.ir8_path), p, r, &written_as)?),
+                    None => None,
                 };
-                let ir8 = read_ir(&dir.join(&p.ir8_path))?;
-                let (w, h) = (ir8.width, ir8.height);
-                let grey: Vec<u8> = ir8.counts.iter().map(|c| (*c).min(255) as u8).collect();
-                let px = grid::pixel_costs(&costs, (rows, cols), (w, h), patch_px, o.stride);
-                let bev = ground::bev(&cells, &px, w);
-                let stamp = p.ir_stamp_ns;
-                let row = CostmapRow {
-                    run_id: p.run_id.clone(),
-                    ir_stamp_ns: stamp,
-                    npy_path: format!("{stamp}.npy"),
-                    png_path: format!("{stamp}.png"),
-                    overlay_path: format!("{stamp}_overlay.png"),
-                    bev_path: format!("bev/{stamp}.npy"),
-                    rows,
-                    cols,
-                    patch_px,
-                    stride: o.stride,
-                    speed_mps: speed,
-                    png_scale: scale,
-                    bev_cell_m: BEV_CELL_M,
-                    bev_x_min_m: BEV_X_MIN_M,
-                    bev_y_min_m: BEV_Y_MIN_M,
-                    model_sha256: model.weights_sha256.clone(),
-                    variant: net.config.variant.name().into(),
-                    min: 0.0,
-                    max: 0.0,
-                    mean: 0.0,
-                };
-                let (min, max, mean) = stats(&costs);
-                write_atomic(
-                    &out.join(&row.npy_path),
-                    &npy::npy_f32(&[rows, cols], &costs),
-                )?;
-                write_atomic(
-                    &out.join(&row.png_path),
-                    &render::costmap_png(&costs, rows, cols, scale)?,
-                )?;
-                write_atomic(
-                    &out.join(&row.overlay_path),
-                    &render::overlay_png(&grey, &px, w, h, range)?,
-                )?;
-                write_atomic(
-                    &out.join(&row.bev_path),
-                    &npy::npy_f32(&[BEV_CELLS, BEV_CELLS], &bev),
-                )?;
-                let nan = costs.iter().filter(|c| c.is_nan()).count();
                 progress.pair_done();
-                Ok(Some((
-                    CostmapRow {
-                        min,
-                        max,
-                        mean,
-                        ..row
-                    },
-                    costs.len(),
-                    nan,
-                )))
+                Ok(row)
             })
             .collect::<Result<Vec<_>>>()?;
         done.extend(written);
+        phases.read += (t1 - t0).as_secs_f64();
+        phases.infer += (t2 - t1).as_secs_f64();
+        phases.write += t2.elapsed().as_secs_f64();
     }
+    tracing::debug!(
+        read_s = phases.read,
+        infer_s = phases.infer,
+        write_s = phases.write,
+        "costmap phases"
+    );
     let mut summary = CostmapSummary {
         pairs: pairs.len(),
         table: out.join(TABLE_FILE),
