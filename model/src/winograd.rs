@@ -181,6 +181,9 @@ fn output_f4<T: Value>([m0, m1, m2, m3, m4, m5]: [T; 6]) -> [T; 4] {
     [m0 + a + c, b + e * 2.0, a + c * 4.0, b + e * 8.0 + m5]
 }
 
+/// Input channels per task of the kernels' gather.
+const KERNEL_ROWS: usize = 16;
+
 /// A 3x3 weight made ready for the Winograd convolution: the kernels per (input, output)
 /// channel pair, and per tile size (made on first use) G g G^T stored as [C, (m + 2)^2, K]
 /// (element xi = (m + 2) * row + column), the right-hand sides U[xi] [C, K] of the multiplies,
@@ -220,11 +223,25 @@ impl Transformed {
     fn with_kernels(
         channels: usize,
         outputs: usize,
-        kernel: impl Fn(usize, usize) -> [f32; 9],
+        kernel: impl Fn(usize, usize) -> [f32; 9] + Sync,
     ) -> Self {
-        let kernels = (0..channels * outputs)
-            .map(|i| kernel(i / outputs.max(1), i % outputs.max(1)))
-            .collect();
+        // By blocks of input channels, each task's rows [KERNEL_ROWS, K] of the [C, K] kernels
+        // filled output channel by output channel: the kernels of one output channel and a
+        // block of input channels lie together in a torchvision weight, so the gather reads
+        // runs of the weight, not one kernel per cache line (a 512 x 512 layer's serial
+        // gather took ~25 ms).
+        let mut kernels = vec![[0f32; 9]; channels * outputs];
+        kernels
+            .par_chunks_mut((KERNEL_ROWS * outputs).max(1))
+            .enumerate()
+            .for_each(|(block, rows)| {
+                let c0 = block * KERNEL_ROWS;
+                for k in 0..outputs {
+                    for (r, row) in rows.chunks_exact_mut(outputs).enumerate() {
+                        row[k] = kernel(c0 + r, k);
+                    }
+                }
+            });
         Transformed {
             kernels,
             channels,
