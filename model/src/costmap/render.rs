@@ -37,6 +37,9 @@ fn encode(
         let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
         enc.set_color(color);
         enc.set_depth(depth);
+        // fdeflate's PNG-tuned compression: the default (miniz_oxide, balanced) took 3/4 of the
+        // writing, 5 % of a `costmap` run, for overlays 30 % smaller (the whole output 6 %).
+        enc.set_compression(png::Compression::Fast);
         let fmt = |e: png::EncodingError| ModelError::Options(format!("PNG encoding: {e}"));
         let mut w = enc.write_header().map_err(fmt)?;
         w.write_image_data(data).map_err(fmt)?;
