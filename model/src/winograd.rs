@@ -16,6 +16,7 @@
 use candle_core::{bail, CpuStorage, CustomOp1, Layout, Shape};
 use rayon::prelude::*;
 use std::ops::{Add, Mul, Sub};
+use std::cell::RefCell;
 use std::sync::{Arc, OnceLock};
 
 /// Whether a convolution's geometry is the one this module computes.
@@ -368,27 +369,60 @@ fn conv3x3_into(
     epilogue: Option<(&[f32], bool)>,
     out: &mut [f32],
 ) {
+    let elements = g.tile().elements();
+    let mut v = scratch(g.tiles() * elements * w.channels);
+    let mut m = scratch(elements * g.tiles() * w.outputs);
     match g.tile() {
         Tile::F2 => {
-            let v = input_transform::<4>(g, x, w.channels, input_f2::<Lanes>);
-            let m = multiply(g, &v, w);
+            input_transform::<4>(g, x, w.channels, input_f2::<Lanes>, &mut v);
+            multiply(g, &v, w, &mut m);
             output_transform::<4, 2>(g, &m, w.outputs, epilogue, out, output_f2::<Lanes>)
         }
         Tile::F4 => {
-            let v = input_transform::<6>(g, x, w.channels, input_f4::<Lanes>);
-            let m = multiply(g, &v, w);
+            input_transform::<6>(g, x, w.channels, input_f4::<Lanes>, &mut v);
+            multiply(g, &v, w, &mut m);
             output_transform::<6, 4>(g, &m, w.outputs, epilogue, out, output_f4::<Lanes>)
         }
     }
+    give_back(v);
+    give_back(m);
+}
+
+thread_local! {
+    /// Buffers of earlier convolutions on this thread (at most [`SCRATCH_KEPT`]).
+    static SCRATCH: RefCell<Vec<Vec<f32>>> = const { RefCell::new(Vec::new()) };
+}
+/// Buffers kept per thread: a convolution's transformed input and products.
+const SCRATCH_KEPT: usize = 2;
+
+/// A buffer of `n` values, from an earlier call where one is kept: the transformed input and
+/// the products are written whole before they are read, so a call needs neither zeros nor
+/// fresh pages (the zero fills and page faults of the two were ~7 % of an inference run).
+/// Its values are those of whatever used it last.
+fn scratch(n: usize) -> Vec<f32> {
+    let mut v = SCRATCH
+        .with(|s| s.borrow_mut().pop())
+        .unwrap_or_default();
+    v.resize(n, 0.0);
+    v
+}
+
+/// Keeps `v` for a later [`scratch`] on this thread.
+fn give_back(v: Vec<f32>) {
+    SCRATCH.with(|s| {
+        let mut kept = s.borrow_mut();
+        if kept.len() < SCRATCH_KEPT {
+            kept.push(v);
+        }
+    });
 }
 
 /// M[xi] = V[xi] U[xi]: [tiles, C] x [C, K] for every transform element xi, one multiply per
-/// task; M is [(m + 2)^2, tiles, K].
-fn multiply(g: Geometry, v: &[f32], w: &Transformed) -> Vec<f32> {
+/// task, into `m` [(m + 2)^2, tiles, K] (every value written, none read).
+fn multiply(g: Geometry, v: &[f32], w: &Transformed, m: &mut [f32]) {
     let (c, k, tiles) = (w.channels, w.outputs, g.tiles());
     let elements = g.tile().elements();
     let u = w.u(g.tile());
-    let mut m = vec![0f32; elements * tiles * k];
     m.par_chunks_mut((tiles * k).max(1))
         .enumerate()
         .for_each(|(xi, dst)| {
@@ -420,20 +454,19 @@ fn multiply(g: Geometry, v: &[f32], w: &Transformed) -> Vec<f32> {
                 )
             }
         });
-    m
 }
 
-/// V [tiles, A^2, C]: B^T d B of every A x A tile d (zeros outside the image, the padding),
-/// `b1` the one-dimensional B^T.
+/// V [tiles, A^2, C] into `v` (every value written): B^T d B of every A x A tile d (zeros
+/// outside the image, the padding), `b1` the one-dimensional B^T.
 fn input_transform<const A: usize>(
     g: Geometry,
     x: &[f32],
     c: usize,
     b1: impl Fn([Lanes; A]) -> [Lanes; A] + Sync,
-) -> Vec<f32> {
+    v: &mut [f32],
+) {
     let (th, tw, m) = (g.tile_rows(), g.tile_cols(), g.tile().m());
     let aa = A * A;
-    let mut v = vec![0f32; g.tiles() * aa * c];
     let zero = vec![0f32; c];
     // One task per row of tiles of one image.
     v.par_chunks_mut((tw * aa * c).max(1))
@@ -470,7 +503,6 @@ fn input_transform<const A: usize>(
                 }
             }
         });
-    v
 }
 
 /// The outputs A^T M A of every tile into [B, H, W, K] (`a1` the one-dimensional A^T, A x A
