@@ -15,8 +15,8 @@
 
 use candle_core::{bail, CpuStorage, CustomOp1, Layout, Shape};
 use rayon::prelude::*;
-use std::ops::{Add, Mul, Sub};
 use std::cell::RefCell;
+use std::ops::{Add, Mul, Sub};
 use std::sync::{Arc, OnceLock};
 
 /// Whether a convolution's geometry is the one this module computes.
@@ -229,8 +229,8 @@ impl Transformed {
         // By blocks of input channels, each task's rows [KERNEL_ROWS, K] of the [C, K] kernels
         // filled output channel by output channel: the kernels of one output channel and a
         // block of input channels lie together in a torchvision weight, so the gather reads
-        // runs of the weight, not one kernel per cache line (a 512 x 512 layer's serial
-        // gather took ~25 ms).
+        // runs of the weight, not one kernel per cache line (folding an encoder took
+        // 0.06-0.07 s with the serial gather, 0.05 s so).
         let mut kernels = vec![[0f32; 9]; channels * outputs];
         kernels
             .par_chunks_mut((KERNEL_ROWS * outputs).max(1))
@@ -397,12 +397,10 @@ const SCRATCH_KEPT: usize = 2;
 
 /// A buffer of `n` values, from an earlier call where one is kept: the transformed input and
 /// the products are written whole before they are read, so a call needs neither zeros nor
-/// fresh pages (the zero fills and page faults of the two were ~7 % of an inference run).
-/// Its values are those of whatever used it last.
+/// fresh pages (memset fell from 5.1 to 2.8 % of a `costmap` run's cycles). Its values are
+/// those of whatever used it last.
 fn scratch(n: usize) -> Vec<f32> {
-    let mut v = SCRATCH
-        .with(|s| s.borrow_mut().pop())
-        .unwrap_or_default();
+    let mut v = SCRATCH.with(|s| s.borrow_mut().pop()).unwrap_or_default();
     v.resize(n, 0.0);
     v
 }

@@ -479,6 +479,15 @@ pub fn write_costmaps_of(
         phases.infer += (t2 - t1).as_secs_f64();
         phases.write += t2.elapsed().as_secs_f64();
     }
+    if !queue.is_empty() {
+        // The last group infers every queued patch: a pair left here would be missing from
+        // the table without a word.
+        return Err(ModelError::Options(format!(
+            "costmap: {} pairs left without costs ({} costs for them)",
+            queue.len(),
+            costs.len()
+        )));
+    }
     tracing::debug!(
         read_s = phases.read,
         infer_s = phases.infer,
