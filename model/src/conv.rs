@@ -200,10 +200,10 @@ const BLOCKED_MIN_ROWS: usize = 4 * BLOCK_ROWS;
 
 /// The convolution of `x` with `w` [n, patch_len] (permuted to [n, k, k, C], [`weight_hwc`])
 /// as unfold and matrix multiply, the patch matrix's columns in pixel order (each kernel row's
-/// taps one copy of the channels-last input), the bias and ReLU of the epilogue applied in place. With at
-/// least [`BLOCKED_MIN_ROWS`] output pixels, by blocks of whole output rows, each unfolded
-/// into its own patch matrix and multiplied on one thread; else the whole patch matrix at once
-/// and one multiply on every thread.
+/// taps one copy of the channels-last input), the bias and ReLU of the epilogue applied in
+/// place. With at least [`BLOCKED_MIN_ROWS`] output pixels, by blocks of whole output rows,
+/// each unfolded into its own patch matrix and multiplied on one thread; else the whole patch
+/// matrix at once and one multiply on every thread.
 fn unfolded(
     g: &Unfold,
     x: &[f32],
