@@ -216,11 +216,7 @@ pub fn read_weights(path: &Path) -> Result<(Source, String)> {
         };
         tensors.insert(e.name, t);
     }
-    let hash = hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let hash = crate::checkpoint::hex(&hasher.finalize());
     Ok((
         Source {
             path: path.to_path_buf(),

@@ -71,9 +71,7 @@ impl CostmapProgress for Bar {
 }
 
 pub fn run(a: Args) -> anyhow::Result<u8> {
-    let t0 = std::time::Instant::now();
     let model = load(&a.model)?;
-    tracing::debug!(seconds = t0.elapsed().as_secs_f64(), "model loaded");
     let opts = CostmapOptions {
         patch_px: a.patch_px,
         stride: a.stride,
