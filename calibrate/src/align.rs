@@ -104,6 +104,12 @@ fn lattice(n: i32, nz: i32, step: f64) -> Vec<Vector3<f64>> {
         .collect()
 }
 
+/// The order of scored grid points (score, index): best score first, ties in grid order, so
+/// the choice is the same whatever the thread count (no two points are equal in it).
+fn best_first(a: &(f64, usize), b: &(f64, usize)) -> std::cmp::Ordering {
+    b.0.total_cmp(&a.0).then(a.1.cmp(&b.1))
+}
+
 /// The best rotation of `pose` about the camera centre on `grid` by the chamfer score.
 pub fn grid_search(
     model: &[ModelEdge],
@@ -150,8 +156,7 @@ pub fn grid_basins(
             (score(model, stride, map, camera, &cand, sigma_px), idx)
         })
         .collect();
-    // Best first, ties in grid order: deterministic whatever the thread count.
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    scored.sort_by(best_first);
     let mut picked: Vec<Vector3<f64>> = Vec::new();
     for (_, idx) in scored {
         if picked.len() >= count {
@@ -219,18 +224,7 @@ pub fn translation_search(
             let s = score(model, stride, map, camera, &candidate(t), grid.sigma_px);
             (s, idx)
         })
-        // Best first, ties in grid order: deterministic whatever the thread count.
-        .reduce_with(|a, b| match a.0.total_cmp(&b.0) {
-            std::cmp::Ordering::Less => b,
-            std::cmp::Ordering::Greater => a,
-            std::cmp::Ordering::Equal => {
-                if a.1 <= b.1 {
-                    a
-                } else {
-                    b
-                }
-            }
-        });
+        .min_by(best_first);
     let unmoved = score(model, stride, map, camera, pose, grid.sigma_px);
     match best {
         Some((s, idx)) if s > unmoved => candidate(&offsets[idx]),
