@@ -6,6 +6,7 @@
 
 use candle_core::{Device, Tensor};
 use irispath_model::conv::Conv2d;
+use irispath_model::fold::ChannelAffine;
 use irispath_model::params::Params;
 fn main() {
     irispath_model::threads::quiet_candle_pool();
@@ -34,18 +35,17 @@ fn main() {
     for (i, (name, cin, cout, k, s, pad, hw)) in layers.into_iter().enumerate() {
         let c = Conv2d::new(&mut p, &format!("c{i}"), cin, cout, k, s, pad).unwrap();
         let x = Tensor::randn(0f32, 1.0, (b, hw, hw, cin), &Device::Cpu).unwrap();
-        let bias = vec![0.1f32; cout];
+        let affine = std::sync::Arc::new(ChannelAffine {
+            scale: vec![0.9f32; cout],
+            shift: vec![0.1f32; cout],
+        });
         let t = c.prepare(&c.weight).unwrap();
-        let _ = c
-            .forward_folded(&x, &c.weight, &bias, true, t.clone())
-            .unwrap();
+        let _ = c.forward_folded(&x, &affine, true, t.clone()).unwrap();
         // The fastest of `reps` calls: on a shared machine the mean mostly measures the others.
         let mut dt = f64::INFINITY;
         for _ in 0..reps {
             let t0 = std::time::Instant::now();
-            let _ = c
-                .forward_folded(&x, &c.weight, &bias, true, t.clone())
-                .unwrap();
+            let _ = c.forward_folded(&x, &affine, true, t.clone()).unwrap();
             dt = dt.min(t0.elapsed().as_secs_f64());
         }
         let ho = (hw + 2 * pad - k) / s + 1;

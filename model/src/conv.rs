@@ -10,11 +10,12 @@
 //! weight's gradient comes out in torchvision's layout without the transposes of a matmul
 //! node, and the input gradient of a Winograd convolution is one too.
 
-use crate::error::Result;
+use crate::error::{ModelError, Result};
+use crate::fold::ChannelAffine;
 use crate::params::{Init, Params};
 use crate::unfold::{im2col_row_hwc, weight_hwc, Col2Im, Im2Col, Unfold};
 use crate::winograd::{self, Geometry, Transformed, Winograd};
-use candle_core::{bail, CpuStorage, CustomOp2, Layout, Shape, Tensor};
+use candle_core::{bail, CpuStorage, CustomOp2, Device, Layout, Shape, Storage, Tensor};
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -24,9 +25,9 @@ struct ConvOp {
     cout: usize,
     /// Whether the backward computes the input's gradient (not for the stem, whose input is data).
     input_grad: bool,
-    /// Inference with BatchNorm folded in: a per-output-channel bias added and, if set, a ReLU,
-    /// in place on the product (no backward: `forward_folded` applies it without one).
-    epilogue: Option<(Vec<f32>, bool)>,
+    /// Inference with BatchNorm folded in: a per-output-channel affine map and, if set, a
+    /// ReLU, on the product (no backward: `forward_folded` applies it without one).
+    epilogue: Option<(Arc<ChannelAffine>, bool)>,
     /// The weight already made ready (inference keeps it with the folded weights); made from
     /// the weight on each call where absent.
     prepared: Option<Prepared>,
@@ -97,12 +98,12 @@ impl CustomOp2 for ConvOp {
             bail!("conv: contiguous input expected")
         };
         let (x, w) = (&xs[start..end], &ws[l2.start_offset()..][..n * k]);
-        let epilogue = self
-            .epilogue
-            .as_ref()
-            .map(|(b, relu)| (b.as_slice(), *relu));
-        if let Some((b, _)) = epilogue.filter(|(b, _)| b.len() != n) {
-            bail!("conv: {} biases for {n} outputs", b.len())
+        let epilogue = self.epilogue.as_ref().map(|(a, relu)| (&**a, *relu));
+        if let Some((a, _)) = epilogue.filter(|(a, _)| a.channels() != n || a.shift.len() != n) {
+            bail!(
+                "conv: an affine map of {} channels for {n} outputs",
+                a.channels()
+            )
         }
         let y = if self.winograd() {
             let t = match &self.prepared {
@@ -112,10 +113,13 @@ impl CustomOp2 for ConvOp {
                 Some(Prepared::Winograd(_)) => {
                     bail!("conv: a transformed weight of another shape than {n} x {k}")
                 }
-                Some(Prepared::PixelOrder(_)) | None => match Transformed::new(w, n, g.channels) {
-                    Some(t) => Arc::new(t),
-                    None => bail!("conv: a 3x3 weight of {n} x {k} expected"),
-                },
+                Some(Prepared::PixelOrder(_)) | None => {
+                    let weight = Tensor::from_slice(w, (n, g.channels, 3, 3), &Device::Cpu)?;
+                    match Transformed::new(weight) {
+                        Some(t) => Arc::new(t),
+                        None => bail!("conv: a 3x3 weight of {n} x {k} expected"),
+                    }
+                }
             };
             winograd::conv3x3(self.geometry(), x, &t, epilogue)
         } else if self.pointwise() {
@@ -123,8 +127,8 @@ impl CustomOp2 for ConvOp {
             let mut y = vec![0f32; m * n];
             // SAFETY: x is [m, k], w [n, k] and y [m, n].
             unsafe { multiply(m, n, k, &mut y, x, w, all_threads()) };
-            if let Some((bias, relu)) = epilogue {
-                add_bias(&mut y, bias, relu);
+            if let Some((affine, relu)) = epilogue {
+                affine.apply(&mut y, relu);
             }
             y
         } else {
@@ -166,8 +170,7 @@ impl CustomOp2 for ConvOp {
         let dx = if self.input_grad && self.winograd() {
             // The input gradient of a 3x3 convolution of stride 1 and padding 1 is one too:
             // the output's gradient with every kernel turned by 180 degrees.
-            let wv = w.detach().flatten_all()?.to_vec1::<f32>()?;
-            let Some(t) = Transformed::for_input_gradient(&wv, n, g.channels) else {
+            let Some(t) = Transformed::for_input_gradient(w.detach()) else {
                 bail!("conv: a 3x3 weight of {n} x {k} expected")
             };
             let dy = dy.reshape((g.batch, g.height, g.width, n))?;
@@ -200,8 +203,8 @@ const BLOCKED_MIN_ROWS: usize = 4 * BLOCK_ROWS;
 
 /// The convolution of `x` with `w` [n, patch_len] (permuted to [n, k, k, C], [`weight_hwc`])
 /// as unfold and matrix multiply, the patch matrix's columns in pixel order (each kernel row's
-/// taps one copy of the channels-last input), the bias and ReLU of the epilogue applied in
-/// place. With at least [`BLOCKED_MIN_ROWS`] output pixels, by blocks of whole output rows,
+/// taps one copy of the channels-last input), the affine map and ReLU of the epilogue applied
+/// in place. With at least [`BLOCKED_MIN_ROWS`] output pixels, by blocks of whole output rows,
 /// each unfolded into its own patch matrix and multiplied on one thread; else the whole patch
 /// matrix at once and one multiply on every thread.
 fn unfolded(
@@ -209,7 +212,7 @@ fn unfolded(
     x: &[f32],
     w: &[f32],
     n: usize,
-    epilogue: Option<(&[f32], bool)>,
+    epilogue: Option<(&ChannelAffine, bool)>,
 ) -> Vec<f32> {
     let (wo, pl) = (g.out_width(), g.patch_len());
     let rows = g.batch * g.out_height();
@@ -221,8 +224,8 @@ fn unfolded(
             .for_each(|(r, chunk)| im2col_row_hwc(g, x, r, chunk));
         // SAFETY: as in the blocked multiply below, for all rows at once.
         unsafe { multiply(rows * wo, n, pl, &mut out, &cols, w, all_threads()) };
-        if let Some((bias, relu)) = epilogue {
-            add_bias(&mut out, bias, relu);
+        if let Some((affine, relu)) = epilogue {
+            affine.apply(&mut out, relu);
         }
         return out;
     }
@@ -239,8 +242,8 @@ fn unfolded(
             }
             // SAFETY: cols is [here * wo, pl], w [n, pl] and dst [here * wo, n].
             unsafe { multiply(here * wo, n, pl, dst, cols, w, gemm::Parallelism::None) };
-            if let Some((bias, relu)) = epilogue {
-                add_bias_rows(dst, bias, relu);
+            if let Some((affine, relu)) = epilogue {
+                affine.apply_rows(dst, relu);
             }
         });
     out
@@ -292,20 +295,17 @@ unsafe fn multiply(
     )
 }
 
-/// Rows [*, bias.len()] += bias, then the ReLU if `relu`.
-fn add_bias(y: &mut [f32], bias: &[f32], relu: bool) {
-    let n = bias.len().max(1);
-    y.par_chunks_mut(n * 256)
-        .for_each(|block| add_bias_rows(block, bias, relu));
-}
-
-/// [`add_bias`] on the calling thread.
-fn add_bias_rows(y: &mut [f32], bias: &[f32], relu: bool) {
-    for row in y.chunks_exact_mut(bias.len().max(1)) {
-        for (v, b) in row.iter_mut().zip(bias) {
-            let t = *v + b;
-            *v = if relu { t.max(0.0) } else { t };
-        }
+/// `f` of a float32 CPU tensor's values (in its layout's order, so contiguous ones only),
+/// read in place.
+pub fn with_values<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> Result<R> {
+    let (storage, layout) = t.storage_and_layout();
+    match (&*storage, layout.contiguous_offsets()) {
+        (Storage::Cpu(CpuStorage::F32(v)), Some((start, end))) => Ok(f(&v[start..end])),
+        _ => Err(ModelError::Options(format!(
+            "a contiguous float32 CPU tensor expected, found {:?} {:?}",
+            t.dtype(),
+            t.dims()
+        ))),
     }
 }
 
@@ -360,21 +360,19 @@ impl Conv2d {
         Ok(x.contiguous()?.apply_op2(&self.weight, op)?)
     }
 
-    /// This convolution's geometry with `weight` [out, in, k, k] (the BatchNorm after it
-    /// folded in) and `bias` [out], then a ReLU if `relu`: inference only, no gradient.
-    /// `prepared` is the folded weight made ready ([`Conv2d::prepare`]; made on the call
-    /// where None).
+    /// This convolution, then `affine` per output channel (the BatchNorm after it folded
+    /// in) and a ReLU if `relu`: inference only, no gradient. `prepared` is the weight made
+    /// ready ([`Conv2d::prepare`]; made on the call where None).
     pub fn forward_folded(
         &self,
         x: &Tensor,
-        weight: &Tensor,
-        bias: &[f32],
+        affine: &Arc<ChannelAffine>,
         relu: bool,
         prepared: Option<Prepared>,
     ) -> Result<Tensor> {
-        let mut op = self.op(x, Some((bias.to_vec(), relu)))?;
+        let mut op = self.op(x, Some((affine.clone(), relu)))?;
         op.prepared = prepared;
-        Ok(x.contiguous()?.apply_op2_no_bwd(weight, &op)?)
+        Ok(x.contiguous()?.apply_op2_no_bwd(&self.weight, &op)?)
     }
 
     /// `weight` (of this convolution's shape) made ready for this convolution's algorithm:
@@ -383,30 +381,23 @@ impl Conv2d {
     /// (which reads the weight as it is).
     pub fn prepare(&self, weight: &Tensor) -> Result<Option<Prepared>> {
         let (out, cin) = (weight.dim(0)?, weight.dim(1)?);
-        let w = weight.flatten_all()?.to_vec1::<f32>()?;
-        Ok(self.prepare_values(&w, out, cin))
+        if weight.elem_count() != out * cin * self.kernel * self.kernel {
+            return Ok(None);
+        }
+        Ok(
+            if winograd::applies(self.kernel, self.stride, self.padding) {
+                // The transforms read the weight itself when first needed: no copy of it.
+                Transformed::new(weight.clone()).map(|t| Prepared::Winograd(Arc::new(t)))
+            } else if self.kernel == 1 && self.stride == 1 && self.padding == 0 {
+                None
+            } else {
+                let permuted = with_values(weight, |w| weight_hwc(w, out, cin, self.kernel))?;
+                Some(Prepared::PixelOrder(Arc::new(permuted)))
+            },
+        )
     }
 
-    /// [`Conv2d::prepare`] of the weight values `w` [out, cin, k, k].
-    pub fn prepare_values(&self, w: &[f32], out: usize, cin: usize) -> Option<Prepared> {
-        if w.len() != out * cin * self.kernel * self.kernel {
-            return None;
-        }
-        if winograd::applies(self.kernel, self.stride, self.padding) {
-            Transformed::new(w, out, cin).map(|t| Prepared::Winograd(Arc::new(t)))
-        } else if self.kernel == 1 && self.stride == 1 && self.padding == 0 {
-            None
-        } else {
-            Some(Prepared::PixelOrder(Arc::new(weight_hwc(
-                w,
-                out,
-                cin,
-                self.kernel,
-            ))))
-        }
-    }
-
-    fn op(&self, x: &Tensor, epilogue: Option<(Vec<f32>, bool)>) -> Result<ConvOp> {
+    fn op(&self, x: &Tensor, epilogue: Option<(Arc<ChannelAffine>, bool)>) -> Result<ConvOp> {
         let (batch, height, width, channels) = x.dims4()?;
         Ok(ConvOp {
             g: Unfold {
@@ -462,17 +453,21 @@ mod tests {
             let want = direct_conv(&xv, (b, h, w, cin), &wv, cout, (k, s, p));
             let err = worst(&values(conv.forward(&x)), &want);
             assert!(err < 1e-4, "case {i}: {err}");
-            // Folded: the bias and ReLU on the way out, with and without the prepared weight.
-            let bias = random(cout, 50 + i as u64);
+            // Folded: the affine map and ReLU on the way out, with and without the prepared
+            // weight.
+            let affine = Arc::new(ChannelAffine {
+                scale: random(cout, 60 + i as u64),
+                shift: random(cout, 50 + i as u64),
+            });
             let want: Vec<f32> = want
                 .iter()
                 .enumerate()
-                .map(|(j, e)| (e + bias[j % cout]).max(0.0))
+                .map(|(j, e)| (e * affine.scale[j % cout] + affine.shift[j % cout]).max(0.0))
                 .collect();
             let prepared = conv.prepare(&conv.weight).unwrap();
             assert_eq!(prepared.is_none(), k == 1 && s == 1, "case {i}");
             for prepared in [prepared, None] {
-                let y = values(conv.forward_folded(&x, &conv.weight, &bias, true, prepared));
+                let y = values(conv.forward_folded(&x, &affine, true, prepared));
                 let err = worst(&y, &want);
                 assert!(err < 1e-4, "case {i} folded: {err}");
             }

@@ -26,6 +26,7 @@ pub mod residual;
 pub mod resnet;
 pub mod sample;
 pub mod threads;
+pub mod tile_products;
 pub mod train;
 pub mod unfold;
 pub mod version;

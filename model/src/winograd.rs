@@ -10,10 +10,13 @@
 //! few more bits in float32: about 1e-6 relative on ResNet's maps, checked in the tests.
 //!
 //! Channels-last throughout ([B, H, W, C] in, [B, H, W, K] out): the transforms run along
-//! contiguous channel vectors, eight lanes at a time. Each multiply runs on one thread and the
-//! threads share them out, so the bytes do not depend on the thread count.
+//! contiguous channel vectors, eight lanes at a time; the multiplies are [`tile_products`]'. No
+//! value's arithmetic depends on the thread count, so neither do the bytes.
 
-use candle_core::{bail, CpuStorage, CustomOp1, Layout, Shape};
+use crate::conv::with_values;
+use crate::fold::ChannelAffine;
+use crate::tile_products::{self, Products};
+use candle_core::{bail, CpuStorage, CustomOp1, Layout, Shape, Tensor};
 use rayon::prelude::*;
 use std::cell::RefCell;
 use std::ops::{Add, Mul, Sub};
@@ -111,6 +114,14 @@ impl Sub for Lanes {
     }
 }
 
+impl Mul for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, o: Lanes) -> Lanes {
+        Lanes(std::array::from_fn(|i| self.0[i] * o.0[i]))
+    }
+}
+
 impl Mul<f32> for Lanes {
     type Output = Lanes;
     #[inline(always)]
@@ -182,16 +193,16 @@ fn output_f4<T: Value>([m0, m1, m2, m3, m4, m5]: [T; 6]) -> [T; 4] {
     [m0 + a + c, b + e * 2.0, a + c * 4.0, b + e * 8.0 + m5]
 }
 
-/// Input channels per task of the kernels' gather.
-const KERNEL_ROWS: usize = 16;
-
-/// A 3x3 weight made ready for the Winograd convolution: the kernels per (input, output)
-/// channel pair, and per tile size (made on first use) G g G^T stored as [C, (m + 2)^2, K]
-/// (element xi = (m + 2) * row + column), the right-hand sides U[xi] [C, K] of the multiplies,
-/// each a strided view.
+/// A 3x3 weight made ready for the Winograd convolution: per tile size, made on first use
+/// from the weight itself, G g G^T of every kernel g: the right-hand sides U[xi] [C, K] of the
+/// multiplies (element xi = (m + 2) * row + column), packed for [`tile_products`].
 pub struct Transformed {
-    /// [C, K] kernels, row-major 3x3 each.
-    kernels: Vec<[f32; 9]>,
+    /// [K, C, 3, 3], torchvision's layout (for an input gradient: of the convolution whose
+    /// input gradient this is, [C, K, 3, 3]). Read in place: no copy of it is kept.
+    weight: Tensor,
+    /// Whether this is the input gradient's weight: each kernel of `weight` transposed (input
+    /// and output channels swapped) and turned by 180 degrees.
+    gradient: bool,
     channels: usize,
     outputs: usize,
     f2: OnceLock<Vec<f32>>,
@@ -199,88 +210,84 @@ pub struct Transformed {
 }
 
 impl Transformed {
-    /// `w` [K, C, 3, 3], torchvision's layout, for the convolution itself.
-    pub fn new(w: &[f32], outputs: usize, channels: usize) -> Option<Transformed> {
-        (w.len() == outputs * channels * 9).then(|| {
-            Self::with_kernels(channels, outputs, |c, k| {
-                let g = &w[(k * channels + c) * 9..][..9];
-                std::array::from_fn(|i| g[i])
-            })
-        })
+    /// `weight` [K, C, 3, 3] (torchvision's layout, float32 on the CPU, contiguous) for the
+    /// convolution itself; None for another shape or storage.
+    pub fn new(weight: Tensor) -> Option<Transformed> {
+        let &[outputs, channels, 3, 3] = weight.dims() else {
+            return None;
+        };
+        Self::of(weight, false, channels, outputs)
     }
 
-    /// The weight of the input gradient of `w` [K, C, 3, 3]'s convolution: the gradient of the
-    /// output (K channels) correlated with each kernel turned by 180 degrees, C outputs.
-    pub fn for_input_gradient(w: &[f32], outputs: usize, channels: usize) -> Option<Transformed> {
-        (w.len() == outputs * channels * 9).then(|| {
-            Self::with_kernels(outputs, channels, |k, c| {
-                let g = &w[(k * channels + c) * 9..][..9];
-                std::array::from_fn(|i| g[8 - i])
-            })
-        })
+    /// The weight of the input gradient of `weight` [K, C, 3, 3]'s convolution: the gradient
+    /// of the output (K channels) correlated with each kernel turned by 180 degrees, C outputs.
+    pub fn for_input_gradient(weight: Tensor) -> Option<Transformed> {
+        let &[k, c, 3, 3] = weight.dims() else {
+            return None;
+        };
+        Self::of(weight, true, k, c)
     }
 
-    /// `kernel(c, k)` the 3x3 kernel (row-major) from input channel c to output channel k.
-    fn with_kernels(
-        channels: usize,
-        outputs: usize,
-        kernel: impl Fn(usize, usize) -> [f32; 9] + Sync,
-    ) -> Self {
-        // By blocks of input channels, each task's rows [KERNEL_ROWS, K] of the [C, K] kernels
-        // filled output channel by output channel: the kernels of one output channel and a
-        // block of input channels lie together in a torchvision weight, so the gather reads
-        // runs of the weight, not one kernel per cache line (folding an encoder took
-        // 0.06-0.07 s with the serial gather, 0.05 s so).
-        let mut kernels = vec![[0f32; 9]; channels * outputs];
-        kernels
-            .par_chunks_mut((KERNEL_ROWS * outputs).max(1))
-            .enumerate()
-            .for_each(|(block, rows)| {
-                let c0 = block * KERNEL_ROWS;
-                for k in 0..outputs {
-                    for (r, row) in rows.chunks_exact_mut(outputs).enumerate() {
-                        row[k] = kernel(c0 + r, k);
-                    }
-                }
-            });
-        Transformed {
-            kernels,
+    fn of(weight: Tensor, gradient: bool, channels: usize, outputs: usize) -> Option<Self> {
+        // Checked once: a tensor keeps its dtype, device and layout.
+        with_values(&weight, |_| ()).ok()?;
+        Some(Transformed {
+            weight,
+            gradient,
             channels,
             outputs,
             f2: OnceLock::new(),
             f4: OnceLock::new(),
-        }
+        })
     }
 
     /// The right-hand sides for `tile`, made on first use.
-    fn u(&self, tile: Tile) -> &[f32] {
+    pub fn u(&self, tile: Tile) -> &[f32] {
         match tile {
             Tile::F2 => self.f2.get_or_init(|| self.build(kernel_f2::<f32>)),
             Tile::F4 => self.f4.get_or_init(|| self.build(kernel_f4::<f32>)),
         }
     }
 
-    /// G g G^T of every kernel, `g1` the one-dimensional G.
+    /// G g G^T of every kernel, `g1` the one-dimensional G, packed by
+    /// [`tile_products::u_index`] (padding zero).
     fn build<const A: usize>(&self, g1: impl Fn([f32; 3]) -> [f32; A] + Sync) -> Vec<f32> {
-        let (outputs, aa) = (self.outputs, A * A);
-        let mut u = vec![0f32; aa * self.channels * outputs];
-        // One task per input channel: its [(m + 2)^2, K] block.
-        u.par_chunks_mut((aa * outputs).max(1))
-            .enumerate()
-            .for_each(|(c, block)| {
-                for k in 0..outputs {
-                    let g = self.kernels[c * outputs + k];
-                    // Columns of G g, then its rows times G^T.
-                    let cols: [[f32; A]; 3] =
-                        std::array::from_fn(|j| g1([g[j], g[3 + j], g[6 + j]]));
-                    for i in 0..A {
-                        let row = g1([cols[0][i], cols[1][i], cols[2][i]]);
-                        for (j, value) in row.into_iter().enumerate() {
-                            block[(A * i + j) * outputs + k] = value;
+        let (channels, outputs, aa) = (self.channels, self.outputs, A * A);
+        let mut u = vec![0f32; tile_products::u_len(aa, channels, outputs)];
+        let shared = tile_products::Shared(u.as_mut_ptr());
+        let panel = tile_products::PANEL;
+        let built = with_values(&self.weight, |w| {
+            // One task per panel of output channels: its places of every element. The
+            // kernels of a panel are 16 runs of the weight (16 output channels; for the
+            // gradient, 16 neighbouring input channels, one run) read along the channels.
+            (0..outputs.div_ceil(panel)).into_par_iter().for_each(|p| {
+                for c in 0..channels {
+                    for k in p * panel..((p + 1) * panel).min(outputs) {
+                        let g: [f32; 9] = if self.gradient {
+                            let g = &w[(c * outputs + k) * 9..][..9];
+                            std::array::from_fn(|i| g[8 - i])
+                        } else {
+                            let g = &w[(k * channels + c) * 9..][..9];
+                            std::array::from_fn(|i| g[i])
+                        };
+                        // Columns of G g, then its rows times G^T.
+                        let cols: [[f32; A]; 3] =
+                            std::array::from_fn(|j| g1([g[j], g[3 + j], g[6 + j]]));
+                        let [c0, c1, c2] = &cols;
+                        for (i, ((a, b), d)) in c0.iter().zip(c1).zip(c2).enumerate() {
+                            let row = g1([*a, *b, *d]);
+                            for (j, value) in row.into_iter().enumerate() {
+                                let at = tile_products::u_index(A * i + j, c, k, channels, outputs);
+                                // SAFETY: `at` lies inside `u`, and only task p writes the
+                                // places of its panel; nothing reads `u` until all have run.
+                                unsafe { *shared.get().add(at) = value };
+                            }
                         }
                     }
                 }
-            });
+            })
+        });
+        debug_assert!(built.is_ok(), "checked when made");
         u
     }
 
@@ -327,7 +334,9 @@ impl Geometry {
 /// threads, the 16 x 16 maps of 64 channels of a batch of 64 patches ran at 13 GFLOP/s
 /// direct-equivalent unblocked by F(2x2), 24-27 in blocks of 4096 elements; by F(4x4) at 45-48
 /// unblocked, 56-59 in blocks of 4096, 65 in blocks of 8192 and 48-49 in blocks of 16384).
-/// Constants, so the blocks do not depend on the thread count.
+/// The most a block holds: a convolution takes as many blocks as that needs, rounded up to a
+/// multiple of the thread count so that each thread has as many (each block is one task).
+/// No value's arithmetic depends on the block it falls in, so neither do the bytes.
 pub const BLOCK_ELEMENTS: usize = 8192;
 pub const BLOCKED_MIN_ELEMENTS: usize = 4 * BLOCK_ELEMENTS;
 
@@ -337,18 +346,24 @@ pub fn conv3x3(
     g: Geometry,
     x: &[f32],
     w: &Transformed,
-    epilogue: Option<(&[f32], bool)>,
+    epilogue: Option<(&ChannelAffine, bool)>,
 ) -> Vec<f32> {
     let (c, k) = (w.channels, w.outputs);
+    // The transforms made here if this is their first use, by every thread: a block of a
+    // blocked convolution asking for them would make them on one while the others wait.
+    w.u(g.tile());
     let pixels = g.height * g.width;
     let mut out = vec![0f32; g.batch * pixels * k];
     let elements = g.tile().elements();
     if g.tiles() * elements < BLOCKED_MIN_ELEMENTS || pixels == 0 {
-        conv3x3_into(g, x, w, epilogue, &mut out);
+        conv3x3_into(g, x, w, epilogue, &mut out, true);
         return out;
     }
     let per_image = g.tile_rows() * g.tile_cols() * elements;
-    let images = (BLOCK_ELEMENTS / per_image).max(1);
+    let most = (BLOCK_ELEMENTS / per_image).max(1);
+    let threads = rayon::current_num_threads().max(1);
+    let blocks = g.batch.div_ceil(most).next_multiple_of(threads);
+    let images = g.batch.div_ceil(blocks).max(1);
     out.par_chunks_mut(images * pixels * k)
         .zip(x.par_chunks(images * pixels * c))
         .for_each(|(dst, xb)| {
@@ -356,32 +371,35 @@ pub fn conv3x3(
                 batch: xb.len() / (pixels * c),
                 ..g
             };
-            conv3x3_into(gb, xb, w, epilogue, dst);
+            conv3x3_into(gb, xb, w, epilogue, dst, false);
         });
     out
 }
 
-/// [`conv3x3`] over all of `x` at once, into `out` [B, H, W, K].
+/// [`conv3x3`] over all of `x` at once, into `out` [B, H, W, K]; on the pool's threads where
+/// `parallel`, else on this one (a block of a blocked convolution is one task: tasks inside it
+/// only cost the pool's scheduling).
 fn conv3x3_into(
     g: Geometry,
     x: &[f32],
     w: &Transformed,
-    epilogue: Option<(&[f32], bool)>,
+    epilogue: Option<(&ChannelAffine, bool)>,
     out: &mut [f32],
+    parallel: bool,
 ) {
     let elements = g.tile().elements();
     let mut v = scratch(g.tiles() * elements * w.channels);
     let mut m = scratch(elements * g.tiles() * w.outputs);
     match g.tile() {
         Tile::F2 => {
-            input_transform::<4>(g, x, w.channels, input_f2::<Lanes>, &mut v);
-            multiply(g, &v, w, &mut m);
-            output_transform::<4, 2>(g, &m, w.outputs, epilogue, out, output_f2::<Lanes>)
+            input_transform::<4>(g, x, w.channels, input_f2::<Lanes>, &mut v, parallel);
+            multiply(g, &v, w, &mut m, parallel);
+            output_transform::<4, 2>(g, &m, w.outputs, epilogue, out, output_f2, parallel)
         }
         Tile::F4 => {
-            input_transform::<6>(g, x, w.channels, input_f4::<Lanes>, &mut v);
-            multiply(g, &v, w, &mut m);
-            output_transform::<6, 4>(g, &m, w.outputs, epilogue, out, output_f4::<Lanes>)
+            input_transform::<6>(g, x, w.channels, input_f4::<Lanes>, &mut v, parallel);
+            multiply(g, &v, w, &mut m, parallel);
+            output_transform::<6, 4>(g, &m, w.outputs, epilogue, out, output_f4, parallel)
         }
     }
     give_back(v);
@@ -415,43 +433,34 @@ fn give_back(v: Vec<f32>) {
     });
 }
 
-/// M[xi] = V[xi] U[xi]: [tiles, C] x [C, K] for every transform element xi, one multiply per
-/// task, into `m` [(m + 2)^2, tiles, K] (every value written, none read).
-fn multiply(g: Geometry, v: &[f32], w: &Transformed, m: &mut [f32]) {
-    let (c, k, tiles) = (w.channels, w.outputs, g.tiles());
-    let elements = g.tile().elements();
-    let u = w.u(g.tile());
-    m.par_chunks_mut((tiles * k).max(1))
-        .enumerate()
-        .for_each(|(xi, dst)| {
-            // SAFETY: V holds `tiles` rows of E C (E = elements; row stride E C, this xi's C
-            // values at offset xi C), U holds C rows of E K (row stride E K, this xi's K values
-            // at offset xi K) and dst is [tiles, K]: every index the multiply touches lies
-            // inside the three buffers, and dst is this task's own.
-            unsafe {
-                gemm::gemm(
-                    tiles,
-                    k,
-                    c,
-                    dst.as_mut_ptr(),
-                    1,
-                    k as isize,
-                    false,
-                    v.as_ptr().add(xi * c),
-                    1,
-                    (elements * c) as isize,
-                    u.as_ptr().add(xi * k),
-                    1,
-                    (elements * k) as isize,
-                    0.0,
-                    1.0,
-                    false,
-                    false,
-                    false,
-                    gemm::Parallelism::None,
-                )
-            }
-        });
+/// M[t, xi] = V[t, xi] U[xi] for every tile and transform element, into `m` [tiles, (m + 2)^2,
+/// K] (every value written, none read).
+fn multiply(g: Geometry, v: &[f32], w: &Transformed, m: &mut [f32], parallel: bool) {
+    let p = Products {
+        tiles: g.tiles(),
+        elements: g.tile().elements(),
+        channels: w.channels,
+        outputs: w.outputs,
+    };
+    tile_products::multiply(p, v, w.u(g.tile()), m, parallel);
+}
+
+/// `f(i, chunk)` for every chunk of `size` values of `s`: on the pool's threads where
+/// `parallel`, else in order on this one.
+fn each_chunk(
+    parallel: bool,
+    s: &mut [f32],
+    size: usize,
+    f: impl Fn(usize, &mut [f32]) + Sync + Send,
+) {
+    let size = size.max(1);
+    if parallel {
+        s.par_chunks_mut(size)
+            .enumerate()
+            .for_each(|(i, c)| f(i, c));
+    } else {
+        s.chunks_mut(size).enumerate().for_each(|(i, c)| f(i, c));
+    }
 }
 
 /// V [tiles, A^2, C] into `v` (every value written): B^T d B of every A x A tile d (zeros
@@ -460,96 +469,113 @@ fn input_transform<const A: usize>(
     g: Geometry,
     x: &[f32],
     c: usize,
-    b1: impl Fn([Lanes; A]) -> [Lanes; A] + Sync,
+    b1: impl Fn([Lanes; A]) -> [Lanes; A] + Sync + Send,
     v: &mut [f32],
+    parallel: bool,
 ) {
     let (th, tw, m) = (g.tile_rows(), g.tile_cols(), g.tile().m());
     let aa = A * A;
     let zero = vec![0f32; c];
     // One task per row of tiles of one image.
-    v.par_chunks_mut((tw * aa * c).max(1))
-        .enumerate()
-        .for_each(|(row, dst_row)| {
-            let (b, ty) = (row / th, row % th);
-            let pixel = |iy: isize, ix: isize| -> &[f32] {
-                if iy < 0 || ix < 0 || iy as usize >= g.height || ix as usize >= g.width {
-                    &zero
-                } else {
-                    &x[((b * g.height + iy as usize) * g.width + ix as usize) * c..][..c]
+    each_chunk(parallel, v, tw * aa * c, |row, dst_row| {
+        let (b, ty) = (row / th, row % th);
+        let pixel = |iy: isize, ix: isize| -> &[f32] {
+            if iy < 0 || ix < 0 || iy as usize >= g.height || ix as usize >= g.width {
+                &zero
+            } else {
+                &x[((b * g.height + iy as usize) * g.width + ix as usize) * c..][..c]
+            }
+        };
+        for (tx, dst) in dst_row.chunks_exact_mut(aa * c).enumerate() {
+            let (y0, x0) = ((m * ty) as isize - 1, (m * tx) as isize - 1);
+            let mut d: [[&[f32]; A]; A] = [[&zero[..]; A]; A];
+            for (i, d_row) in d.iter_mut().enumerate() {
+                for (j, p) in d_row.iter_mut().enumerate() {
+                    *p = pixel(y0 + i as isize, x0 + j as isize);
                 }
-            };
-            for (tx, dst) in dst_row.chunks_exact_mut(aa * c).enumerate() {
-                let (y0, x0) = ((m * ty) as isize - 1, (m * tx) as isize - 1);
-                let d: [[&[f32]; A]; A] = std::array::from_fn(|i| {
-                    std::array::from_fn(|j| pixel(y0 + i as isize, x0 + j as isize))
-                });
-                for ch in (0..c).step_by(LANES) {
-                    let n = (c - ch).min(LANES);
-                    // Columns of B^T d, then its rows times B.
-                    let mut t = [[Lanes::ZERO; A]; A];
-                    for j in 0..A {
-                        let col = b1(std::array::from_fn(|i| Lanes::load(&d[i][j][ch..], n)));
-                        for (i, value) in col.into_iter().enumerate() {
-                            t[i][j] = value;
-                        }
+            }
+            for ch in (0..c).step_by(LANES) {
+                let n = (c - ch).min(LANES);
+                // Columns of B^T d, then its rows times B.
+                let mut t = [[Lanes::ZERO; A]; A];
+                for j in 0..A {
+                    let mut col = [Lanes::ZERO; A];
+                    for i in 0..A {
+                        col[i] = Lanes::load(&d[i][j][ch..], n);
                     }
-                    for (i, t_row) in t.into_iter().enumerate() {
-                        for (j, value) in b1(t_row).into_iter().enumerate() {
-                            value.store(&mut dst[(A * i + j) * c + ch..], n);
-                        }
+                    let col = b1(col);
+                    for i in 0..A {
+                        t[i][j] = col[i];
+                    }
+                }
+                for (i, t_row) in t.iter().enumerate() {
+                    let row = b1(*t_row);
+                    for (j, value) in row.iter().enumerate() {
+                        value.store(&mut dst[(A * i + j) * c + ch..], n);
                     }
                 }
             }
-        });
+        }
+    });
 }
 
-/// The outputs A^T M A of every tile into [B, H, W, K] (`a1` the one-dimensional A^T, A x A
-/// elements to M x M outputs); the bias and ReLU applied on the way.
+/// The outputs A^T M A of every tile (`mm` [tiles, A^2, K]) into [B, H, W, K] (`a1` the
+/// one-dimensional A^T, A x A elements to M x M outputs); the bias and ReLU applied on the way.
 fn output_transform<const A: usize, const M: usize>(
     g: Geometry,
     mm: &[f32],
     k: usize,
-    epilogue: Option<(&[f32], bool)>,
+    epilogue: Option<(&ChannelAffine, bool)>,
     out: &mut [f32],
-    a1: impl Fn([Lanes; A]) -> [Lanes; M] + Sync,
+    a1: fn([Lanes; A]) -> [Lanes; M],
+    parallel: bool,
 ) {
-    let (th, tw, tiles) = (g.tile_rows(), g.tile_cols(), g.tiles());
+    let (th, tw) = (g.tile_rows(), g.tile_cols());
     let row_len = g.width * k;
-    // One task per row of tiles of one image: its M output rows (fewer at the bottom edge).
-    out.par_chunks_mut((g.height * row_len).max(1))
-        .enumerate()
-        .for_each(|(b, image)| {
-            image
-                .par_chunks_mut((M * row_len).max(1))
-                .enumerate()
-                .for_each(|(ty, rows)| {
-                    let rows_here = rows.len() / row_len.max(1);
-                    for tx in 0..tw {
-                        let t = (b * th + ty) * tw + tx;
-                        let ox = M * tx;
-                        let cols_here = (g.width - ox).min(M);
-                        for ch in (0..k).step_by(LANES) {
-                            let n = (k - ch).min(LANES);
-                            let mt = |xi: usize| Lanes::load(&mm[(xi * tiles + t) * k + ch..], n);
-                            // Columns of A^T M, then its rows times A.
-                            let cols: [[Lanes; M]; A] =
-                                std::array::from_fn(|j| a1(std::array::from_fn(|i| mt(A * i + j))));
-                            for r in 0..rows_here.min(M) {
-                                let y = a1(std::array::from_fn(|j| cols[j][r]));
-                                for (s, mut value) in y.into_iter().enumerate().take(cols_here) {
-                                    if let Some((bias, relu)) = epilogue {
-                                        value = value + Lanes::load(&bias[ch..], n);
-                                        if relu {
-                                            value = Lanes(value.0.map(|v| v.max(0.0)));
-                                        }
-                                    }
-                                    value.store(&mut rows[r * row_len + (ox + s) * k + ch..], n);
-                                }
-                            }
+    // One task per image; its rows of tiles in turn, M output rows each (fewer at the bottom).
+    each_chunk(parallel, out, g.height * row_len, |b, image| {
+        for (ty, rows) in image.chunks_mut((M * row_len).max(1)).enumerate() {
+            let rows_here = (rows.len() / row_len.max(1)).min(M);
+            for tx in 0..tw {
+                let t = (b * th + ty) * tw + tx;
+                let tile_m = &mm[t * A * A * k..][..A * A * k];
+                let ox = M * tx;
+                let cols_here = (g.width - ox).min(M);
+                for ch in (0..k).step_by(LANES) {
+                    let n = (k - ch).min(LANES);
+                    // Columns of A^T M, then its rows times A.
+                    let mut cols = [[Lanes::ZERO; A]; M];
+                    for j in 0..A {
+                        let mut col = [Lanes::ZERO; A];
+                        for i in 0..A {
+                            col[i] = Lanes::load(&tile_m[(A * i + j) * k + ch..], n);
+                        }
+                        let col = a1(col);
+                        for r in 0..M {
+                            cols[r][j] = col[r];
                         }
                     }
-                });
-        });
+                    let affine = epilogue.map(|(a, relu)| {
+                        let scale = Lanes::load(&a.scale[ch..], n);
+                        (scale, Lanes::load(&a.shift[ch..], n), relu)
+                    });
+                    for (r, cols_r) in cols.iter().enumerate().take(rows_here) {
+                        let y = a1(*cols_r);
+                        for (s, value) in y.iter().enumerate().take(cols_here) {
+                            let mut value = *value;
+                            if let Some((scale, shift, relu)) = affine {
+                                value = value * scale + shift;
+                                if relu {
+                                    value = Lanes(value.0.map(|v| v.max(0.0)));
+                                }
+                            }
+                            value.store(&mut rows[r * row_len + (ox + s) * k + ch..], n);
+                        }
+                    }
+                }
+            }
+        }
+    });
 }
 
 /// The convolution (or an input gradient) as a candle operation on a channels-last image,
@@ -599,6 +625,12 @@ impl CustomOp1 for Winograd {
 mod tests {
     use super::*;
     use crate::reference::{direct_conv, random, worst};
+    use candle_core::Device;
+
+    /// The weight [K, C, 3, 3] of values `w`.
+    fn tensor(w: &[f32], k: usize, c: usize) -> Tensor {
+        Tensor::from_slice(w, (k, c, 3, 3), &Device::Cpu).expect("weight")
+    }
 
     fn direct(g: Geometry, x: &[f32], w: &[f32], c: usize, k: usize) -> Vec<f32> {
         direct_conv(x, (g.batch, g.height, g.width, c), w, k, (3, 1, 1))
@@ -632,22 +664,25 @@ mod tests {
             };
             let x = random(batch * height * width * c, 2 * i as u64);
             let w = random(k * c * 9, 2 * i as u64 + 1);
-            let t = Transformed::new(&w, k, c).expect("weight size");
+            let t = Transformed::new(tensor(&w, k, c)).expect("weight size");
             let y = conv3x3(g, &x, &t, None);
             let want = direct(g, &x, &w, c, k);
             let err = worst(&y, &want);
             assert!(err < 1e-4 * (c as f32).sqrt(), "{g:?} c {c} k {k}: {err}");
             // The bias and ReLU on the way out.
-            let bias = random(k, 99);
-            let y = conv3x3(g, &x, &t, Some((&bias, true)));
+            let affine = ChannelAffine {
+                scale: random(k, 98),
+                shift: random(k, 99),
+            };
+            let y = conv3x3(g, &x, &t, Some((&affine, true)));
             let want: Vec<f32> = want
                 .iter()
                 .enumerate()
-                .map(|(j, v)| (v + bias[j % k]).max(0.0))
+                .map(|(j, v)| (v * affine.scale[j % k] + affine.shift[j % k]).max(0.0))
                 .collect();
             assert!(
                 worst(&y, &want) < 1e-4 * (c as f32).sqrt(),
-                "{g:?} with bias"
+                "{g:?} with the affine map"
             );
         }
     }
@@ -665,7 +700,7 @@ mod tests {
             let dy = random(batch * height * width * k, 20 + i as u64);
             let w = random(k * c * 9, 30 + i as u64);
             let y = direct(g, &x, &w, c, k);
-            let t = Transformed::for_input_gradient(&w, k, c).expect("weight size");
+            let t = Transformed::for_input_gradient(tensor(&w, k, c)).expect("weight size");
             assert_eq!(t.outputs(), c);
             let dx = conv3x3(g, &dy, &t, None);
             let dot = |a: &[f32], b: &[f32]| {
@@ -691,7 +726,7 @@ mod tests {
         };
         let (c, k) = (24, 40);
         let x = random(2 * 9 * 6 * c, 7);
-        let t = Transformed::new(&random(k * c * 9, 8), k, c).expect("weight size");
+        let t = Transformed::new(tensor(&random(k * c * 9, 8), k, c)).expect("weight size");
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -706,8 +741,11 @@ mod tests {
     }
 
     #[test]
-    fn a_weight_of_the_wrong_size_is_refused() {
-        assert!(Transformed::new(&[0.0; 17], 1, 2).is_none());
-        assert!(Transformed::for_input_gradient(&[0.0; 19], 2, 1).is_none());
+    fn a_weight_of_another_shape_or_dtype_is_refused() {
+        let w = |dims: &[usize]| Tensor::zeros(dims, candle_core::DType::F32, &Device::Cpu);
+        assert!(Transformed::new(w(&[1, 2, 3, 2]).expect("zeros")).is_none());
+        assert!(Transformed::for_input_gradient(w(&[2, 1, 5]).expect("zeros")).is_none());
+        let f64s = Tensor::zeros((1, 2, 3, 3), candle_core::DType::F64, &Device::Cpu);
+        assert!(Transformed::new(f64s.expect("zeros")).is_none());
     }
 }
