@@ -134,13 +134,15 @@ impl FusionNet {
         speed: &Tensor,
         train: bool,
     ) -> Result<Tensor> {
-        let mut parts = Vec::new();
-        if let Some(b) = &self.rgb {
-            parts.push(b.forward(rgb, train)?);
-        }
-        if let Some(b) = &self.ir {
-            parts.push(b.forward(ir, train)?);
-        }
+        // The two encoders side by side: each convolution's parallel parts are short (a few
+        // milliseconds, with a wait for the slowest thread at each end), two encoders at once
+        // keep both cores busy between them, and a core that runs out of its own encoder's
+        // work takes some of the other's. No value depends on which thread computes it.
+        let (rgb, ir) = rayon::join(
+            || self.rgb.as_ref().map(|b| b.forward(rgb, train)).transpose(),
+            || self.ir.as_ref().map(|b| b.forward(ir, train)).transpose(),
+        );
+        let mut parts: Vec<Tensor> = [rgb?, ir?].into_iter().flatten().collect();
         parts.push(self.speed.forward(&self.speed_features(speed)?)?);
         self.fusion.forward(&Tensor::cat(&parts, 1)?)
     }

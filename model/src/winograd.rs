@@ -28,10 +28,11 @@ pub fn applies(kernel: usize, stride: usize, padding: usize) -> bool {
 }
 
 /// Fewer 2x2 output blocks than this and the multiplies are too thin: each reads its whole
-/// [C, K] weight for a few rows (measured on one core: 16 tiles of 512 channels ran at 5
-/// GFLOP/s, 12 effective, against 17 for the patch matrix's multiply; 64 tiles of 256 at 18, 40
-/// effective, against 20).
-pub const MIN_TILES: usize = 64;
+/// [C, K] weight for a few rows. Measured with `examples/conv_speed` on 2 threads, the last
+/// stage's 3x3 convolution (2 x 2 maps of 512 channels) took 4.7-6.1 ms by Winograd against
+/// 11-14 ms unfolded on 56 maps, 1.3-1.9 against 6.6-7.5 ms on 16 (with the products of
+/// [`tile_products`]; the general multiply it replaced was slower on thin ones).
+pub const MIN_TILES: usize = 16;
 
 /// The Winograd tile: F(m x m, 3x3) on input tiles of (m + 2) x (m + 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -25,8 +25,9 @@ use table::{CostmapRow, TABLE_FILE};
 /// A patch whose warped RGB has no source for more than this share of its pixels has no cost
 /// in the variants that read the RGB.
 pub const MAX_MISSING_RGB: f64 = 0.5;
-/// Patches per forward pass: 64 tiles of 2x2 in the last stage's 2x2 maps (64 px patches), so
-/// that every 3x3 convolution of stride 1 is a Winograd one ([`crate::winograd::MIN_TILES`]).
+/// Patches per forward pass: 64 tiles of 2x2 in the last stage's 2x2 maps (64 px patches), at
+/// least [`crate::winograd::MIN_TILES`], so that every 3x3 convolution of stride 1 is a
+/// Winograd one.
 pub const INFERENCE_BATCH: usize = 64;
 /// Pairs whose patches are read, go through the network and are written together: the first
 /// group, which tells how many patches a pair has.
