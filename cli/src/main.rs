@@ -69,6 +69,7 @@ enum Command {
 fn main() -> ExitCode {
     irispath_model::threads::quiet_candle_pool();
     die_quietly_on_a_closed_pipe();
+    keep_freed_memory();
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -113,6 +114,23 @@ fn main() -> ExitCode {
             eprintln!("error: {}", exit::describe(&e));
             ExitCode::from(exit::FAILURE)
         }
+    }
+}
+
+/// glibc's malloc hands large blocks back to the system when they are freed (each above a
+/// threshold that it raises as it goes, and the top of its heaps above another), so the next
+/// block of that size is fresh pages again, zeroed by the kernel on first touch. The model's
+/// activations are freed and made again by every batch, and on the VMs this was measured on
+/// (where the host backs each fresh page on first touch too) `costmap` on 312 patches took
+/// 138-146 k page faults and 0.56-0.61 s of system time, 99-112 k and 0.45-0.47 s with the
+/// freed memory kept (wall 1.67-1.77 s against 1.58-1.72 s, alternately). A batch process
+/// lives for one command: keep what it freed until it ends (its peak stays what it was).
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets the allocator's parameters; called before any thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 64 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
     }
 }
 

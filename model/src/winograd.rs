@@ -244,44 +244,77 @@ impl Transformed {
 
     /// The right-hand sides for `tile`, made on first use.
     pub fn u(&self, tile: Tile) -> &[f32] {
+        let made = |u: Vec<f32>, t0: std::time::Instant| {
+            tracing::trace!(
+                ?tile,
+                channels = self.channels,
+                outputs = self.outputs,
+                seconds = t0.elapsed().as_secs_f64(),
+                "winograd weight transformed"
+            );
+            u
+        };
         match tile {
-            Tile::F2 => self.f2.get_or_init(|| self.build(kernel_f2::<f32>)),
-            Tile::F4 => self.f4.get_or_init(|| self.build(kernel_f4::<f32>)),
+            Tile::F2 => self.f2.get_or_init(|| {
+                let t0 = std::time::Instant::now();
+                made(self.build(kernel_f2::<Lanes>), t0)
+            }),
+            Tile::F4 => self.f4.get_or_init(|| {
+                let t0 = std::time::Instant::now();
+                made(self.build(kernel_f4::<Lanes>), t0)
+            }),
         }
     }
 
     /// G g G^T of every kernel, `g1` the one-dimensional G, packed by
     /// [`tile_products::u_index`] (padding zero).
-    fn build<const A: usize>(&self, g1: impl Fn([f32; 3]) -> [f32; A] + Sync) -> Vec<f32> {
+    fn build<const A: usize>(&self, g1: impl Fn([Lanes; 3]) -> [Lanes; A] + Sync) -> Vec<f32> {
+        const PANEL: usize = tile_products::PANEL;
+        const HALVES: usize = PANEL / LANES;
+        const _: () = assert!(PANEL.is_multiple_of(LANES), "a panel is whole registers");
         let (channels, outputs, aa) = (self.channels, self.outputs, A * A);
         let mut u = vec![0f32; tile_products::u_len(aa, channels, outputs)];
         let shared = tile_products::Shared(u.as_mut_ptr());
-        let panel = tile_products::PANEL;
         let built = with_values(&self.weight, |w| {
-            // One task per panel of output channels: its places of every element. The
-            // kernels of a panel are 16 runs of the weight (16 output channels; for the
-            // gradient, 16 neighbouring input channels, one run) read along the channels.
-            (0..outputs.div_ceil(panel)).into_par_iter().for_each(|p| {
+            // One task per panel of 16 output channels, the panel's kernels of one input
+            // channel at a time as lanes (16 runs of the weight read along the channels; for
+            // the gradient, one run of 16 neighbouring kernels), each element's 16 values one
+            // row of the panel.
+            (0..outputs.div_ceil(PANEL)).into_par_iter().for_each(|p| {
+                let k0 = p * PANEL;
                 for c in 0..channels {
-                    for k in p * panel..((p + 1) * panel).min(outputs) {
-                        let g: [f32; 9] = if self.gradient {
-                            let g = &w[(c * outputs + k) * 9..][..9];
-                            std::array::from_fn(|i| g[8 - i])
+                    // g[tap][half] the 3x3 kernels of output channels k0.. (zeros past K).
+                    let mut g = [[Lanes::ZERO; HALVES]; 9];
+                    for kk in 0..(outputs - k0).min(PANEL) {
+                        let (k, (h, lane)) = (k0 + kk, (kk / LANES, kk % LANES));
+                        if self.gradient {
+                            let src = &w[(c * outputs + k) * 9..][..9];
+                            for (tap, v) in src.iter().rev().enumerate() {
+                                g[tap][h].0[lane] = *v;
+                            }
                         } else {
-                            let g = &w[(k * channels + c) * 9..][..9];
-                            std::array::from_fn(|i| g[i])
-                        };
+                            let src = &w[(k * channels + c) * 9..][..9];
+                            for (tap, v) in src.iter().enumerate() {
+                                g[tap][h].0[lane] = *v;
+                            }
+                        }
+                    }
+                    for h in 0..HALVES {
                         // Columns of G g, then its rows times G^T.
-                        let cols: [[f32; A]; 3] =
-                            std::array::from_fn(|j| g1([g[j], g[3 + j], g[6 + j]]));
+                        let cols: [[Lanes; A]; 3] =
+                            std::array::from_fn(|j| g1([g[j][h], g[3 + j][h], g[6 + j][h]]));
                         let [c0, c1, c2] = &cols;
                         for (i, ((a, b), d)) in c0.iter().zip(c1).zip(c2).enumerate() {
-                            let row = g1([*a, *b, *d]);
-                            for (j, value) in row.into_iter().enumerate() {
-                                let at = tile_products::u_index(A * i + j, c, k, channels, outputs);
-                                // SAFETY: `at` lies inside `u`, and only task p writes the
-                                // places of its panel; nothing reads `u` until all have run.
-                                unsafe { *shared.get().add(at) = value };
+                            for (j, value) in g1([*a, *b, *d]).iter().enumerate() {
+                                let at =
+                                    tile_products::u_index(A * i + j, c, k0, channels, outputs);
+                                // SAFETY: the panel's row of element A i + j and channel c
+                                // lies inside `u` (whole panels, padded), and only task p
+                                // writes its panel's rows; nothing reads `u` until all ran.
+                                let row = unsafe {
+                                    std::slice::from_raw_parts_mut(shared.get().add(at), PANEL)
+                                };
+                                value.store(&mut row[h * LANES..], LANES);
                             }
                         }
                     }
