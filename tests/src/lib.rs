@@ -1,6 +1,8 @@
 //! Helpers of the end-to-end tests: where the peer tools live, running them, and comparing
 //! what they decode with what irispath decodes.
 
+pub mod ranking;
+
 use irispath_ingest::codec::{decode, value_json};
 use irispath_ingest::{OpenOptions, Recording};
 use serde_json::Value;
