@@ -28,7 +28,7 @@ struct ConvOp {
     /// Inference with BatchNorm folded in: a per-output-channel affine map and, if set, a
     /// ReLU, on the product (no backward: `forward_folded` applies it without one).
     epilogue: Option<(Arc<ChannelAffine>, bool)>,
-    /// The weight already made ready (inference keeps it with the folded weights); made from
+    /// The weight already made ready (inference keeps it with the folded norms); made from
     /// the weight on each call where absent.
     prepared: Option<Prepared>,
 }

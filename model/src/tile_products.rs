@@ -63,9 +63,9 @@ impl Shared {
     }
 }
 
-/// M [tiles, E, K] from V [tiles, E, C] and U packed by [`u_index`]: every value of `m` written, none
-/// read. One task per transform element, on the pool's threads where `parallel`, else in
-/// order on this one.
+/// M [tiles, E, K] from V [tiles, E, C] and U packed by [`u_index`]: every value of `m`
+/// written, none read. One task per transform element, on the pool's threads where
+/// `parallel`, else in order on this one.
 ///
 /// # Panics
 /// If a buffer's length is not the one its sizes give (a programming error, not user data).
