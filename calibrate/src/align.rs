@@ -68,7 +68,7 @@ fn score(
 ) -> f64 {
     let mut s = 0.0;
     for m in model.iter().step_by(stride) {
-        let Some(px) = pixel(camera, &(pose * m.point)) else {
+        let Some(px) = pixel(camera, &(pose * m.point)).map(|px| m.at(px)) else {
             continue;
         };
         let Some(e) = map.nearest_to(px.x, px.y) else {
@@ -264,7 +264,7 @@ fn associate(
     let mut rows = Vec::new();
     for m in model {
         let pc = pose * m.point;
-        let Some(px) = pixel(camera, &pc) else {
+        let Some(px) = pixel(camera, &pc).map(|px| m.at(px)) else {
             continue;
         };
         let Some(e) = map.nearest_to(px.x, px.y) else {

@@ -38,8 +38,24 @@ pub struct ModelEdge {
     pub point: Point3<f64>,
     /// Unit normal of the edge in the image (towards the far side for contours).
     pub normal: Vector2<f64>,
+    /// Where the edge lies beyond the point's projection along `normal`, pixels: a contour's
+    /// point is the near surface's in the last cell before the jump, anywhere in that cell, so
+    /// the silhouette lies past it (a quarter of a cell for a contour; none for a reflectivity
+    /// edge). Without it every contour sits inside its object, which the two sides of an
+    /// object cancel; but a camera beside the LiDAR sees a shadow beside each object on one
+    /// side (no LiDAR points behind it, no contour there), and the other sides' contours alone
+    /// turned the thermal camera's estimate about its y axis by -0.11 deg (median over 17 lab
+    /// scenes; -0.08 with a quarter cell, 0.00 with half a cell, which biases z instead).
+    pub offset_px: f64,
     /// What made it.
     pub kind: EdgeKind,
+}
+
+impl ModelEdge {
+    /// The edge's pixel, given its point's projection `px`.
+    pub fn at(&self, px: Vector2<f64>) -> Vector2<f64> {
+        px + self.normal * self.offset_px
+    }
 }
 
 /// The cloud as a camera sees it.
@@ -247,6 +263,7 @@ impl Rendering {
                     out.push(ModelEdge {
                         point: points[i].p,
                         normal: n,
+                        offset_px: 0.25 / self.scale,
                         kind: EdgeKind::Contour,
                     });
                     continue;
@@ -258,6 +275,7 @@ impl Rendering {
                     out.push(ModelEdge {
                         point: points[i].p,
                         normal: e,
+                        offset_px: 0.0,
                         kind: EdgeKind::Reflectivity,
                     });
                 }
@@ -300,5 +318,74 @@ impl Rendering {
         let ahead = grad(x + sx, y + sy).norm();
         let behind = grad(x - sx, y - sy).norm();
         (m >= ahead && m > behind).then_some(n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use irispath_calib::{CameraModel, Distortion};
+
+    #[test]
+    fn contour_edges_sit_on_the_silhouette_not_inside_it() {
+        // A 0.5 m plate 2 m ahead of a wall 4 m ahead, points on jittered grids (camera =
+        // LiDAR frame), rendered at the estimator's density (1.5 points per cell).
+        let (w, h, f) = (200u32, 160u32, 200.0);
+        let k = [f, 0.0, 100.0, 0.0, f, 80.0, 0.0, 0.0, 1.0];
+        let model = CameraModel::from_k(w, h, &k, Distortion::None).expect("camera");
+        let camera = Projector::new(&model);
+        let mut state = 7u64;
+        let mut jitter = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut points = Vec::new();
+        for (half, z, step) in [(0.25, 2.0, 0.012), (1.2, 4.0, 0.024)] {
+            let n = (2.0 * half / step) as i32;
+            for i in 0..=n {
+                for j in 0..=n {
+                    let x = -half + step * (f64::from(i) + jitter());
+                    let y = -half + step * (f64::from(j) + jitter());
+                    points.push(LidarPoint {
+                        p: Point3::new(x, y, z),
+                        reflectivity: 100.0,
+                    });
+                }
+            }
+        }
+        let pose = Isometry3::identity();
+        let scale = cell_scale(&points, &camera, &pose, 1.5);
+        let edges = render(&points, &camera, &pose, scale).edges(&points, &pose, false);
+        // Signed distance along each contour's normal from the plate's silhouette (its sides
+        // at 100 +- 25 px and 80 +- 25 px), by the point's projection and by the edge's place.
+        let silhouette = |px: Vector2<f64>, n: Vector2<f64>| {
+            let side = if n.x.abs() > n.y.abs() {
+                (100.0 + 25.0 * n.x.signum(), px.x, n.x.signum())
+            } else {
+                (80.0 + 25.0 * n.y.signum(), px.y, n.y.signum())
+            };
+            (side.1 - side.0) * side.2
+        };
+        let (mut raw, mut placed, mut count) = (0.0, 0.0, 0.0);
+        for e in edges.iter().filter(|e| e.kind == EdgeKind::Contour) {
+            let px = camera.project(&e.point).expect("in front").coords;
+            raw += silhouette(px, e.normal);
+            placed += silhouette(e.at(px), e.normal);
+            count += 1.0;
+        }
+        assert!(count > 60.0, "{count} contour edges");
+        let (raw, placed) = (raw / count, placed / count);
+        let cell = 1.0 / scale;
+        // The points lie inside the plate; the edges, on average, on its outline.
+        assert!(
+            raw < -0.15 * cell,
+            "projections {raw:.3} px, cell {cell:.2} px"
+        );
+        assert!(
+            placed.abs() < 0.5 * raw.abs() && placed.abs() < 0.15 * cell,
+            "edges {placed:.3} px against projections {raw:.3} px, cell {cell:.2} px"
+        );
     }
 }
