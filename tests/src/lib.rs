@@ -59,7 +59,7 @@ pub fn peer(script: &str, args: &[&std::ffi::OsStr]) -> String {
     try_peer(script, args).unwrap_or_else(|e| panic!("{script} failed: {e}"))
 }
 
-/// A synthetic run of `seconds` at `rgb_size` written as `dir/run.*` in `format`.
+/// A synthetic day run of `seconds` at `rgb_size` written as `dir/run.*` in `format`.
 pub fn synth_run(
     dir: &Path,
     seconds: f64,
@@ -69,9 +69,23 @@ pub fn synth_run(
     irispath_synth::Scenario,
     irispath_synth::recording::WrittenRun,
 ) {
+    synth_run_at(dir, seconds, false, rgb_size, format)
+}
+
+/// [`synth_run`] by day or at `night`.
+pub fn synth_run_at(
+    dir: &Path,
+    seconds: f64,
+    night: bool,
+    rgb_size: (u32, u32),
+    format: irispath_ingest::writer::OutputFormat,
+) -> (
+    irispath_synth::Scenario,
+    irispath_synth::recording::WrittenRun,
+) {
     use irispath_synth::recording::{write_recording, RecordingOptions};
     let scenario =
-        irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(seconds, false, rgb_size))
+        irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(seconds, night, rgb_size))
             .expect("scenario");
     let name = if format.is_folder() {
         "run"

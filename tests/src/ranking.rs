@@ -17,8 +17,7 @@ use irispath_model::costmap::{write_costmaps, CostmapOptions};
 use irispath_model::dataset::split::SplitOptions;
 use irispath_model::fit::{fit, FitOptions};
 use irispath_model::{ArchOptions, TrainOptions, Variant};
-use irispath_synth::recording::{write_recording, RecordingOptions};
-use irispath_synth::{Scenario, SensorId, SynthConfig};
+use irispath_synth::{Scenario, SensorId};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -70,18 +69,8 @@ pub struct World {
 /// A synthetic run, its pairs and its labels in `dir`.
 fn condition(dir: &Path, night: bool, seconds: f64) -> Condition {
     std::fs::create_dir_all(dir).expect("folder");
-    let scenario =
-        Scenario::new(&SynthConfig::new(seconds, night, (384, 288))).expect("scenario");
-    let written = write_recording(
-        &scenario,
-        &dir.join("run.bag"),
-        &RecordingOptions {
-            format: OutputFormat::Ros1,
-            rgb_jpeg: false,
-        },
-        &|_, _| {},
-    )
-    .expect("synthetic run");
+    let (scenario, written) =
+        crate::synth_run_at(dir, seconds, night, (384, 288), OutputFormat::Ros1);
     let run = Run::open(&written.manifest, &OpenOptions::default()).expect("open");
     write_pairs(
         &run,

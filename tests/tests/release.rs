@@ -6,7 +6,7 @@
 //! problem; shards built apart and merged give the one-machine bytes, and merges of parts that
 //! are not one whole sharded build are refused naming the problem.
 
-use irispath_e2e::{peer, python, synth_run};
+use irispath_e2e::{peer, python, synth_run, synth_run_at};
 use irispath_ingest::writer::OutputFormat;
 use irispath_release::{
     build, build_shard, merge, BuildOptions, BuildSummary, Quiet, ReleaseError,
@@ -47,22 +47,10 @@ fn runs() -> &'static Runs {
 
 /// A synthetic ROS1 run `dir/run.bag` (raw RGB); its run.toml.
 fn synth_bag(dir: &Path, seconds: f64, night: bool, rgb_size: (u32, u32)) -> PathBuf {
-    use irispath_synth::recording::{write_recording, RecordingOptions};
     std::fs::create_dir_all(dir).expect("mkdir");
-    let scenario =
-        irispath_synth::Scenario::new(&irispath_synth::SynthConfig::new(seconds, night, rgb_size))
-            .expect("scenario");
-    write_recording(
-        &scenario,
-        &dir.join("run.bag"),
-        &RecordingOptions {
-            format: OutputFormat::Ros1,
-            rgb_jpeg: false,
-        },
-        &|_, _| {},
-    )
-    .expect("synthetic run")
-    .manifest
+    synth_run_at(dir, seconds, night, rgb_size, OutputFormat::Ros1)
+        .1
+        .manifest
 }
 
 /// Writes a release.toml in the runs' folder; `extra` is appended.
