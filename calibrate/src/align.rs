@@ -121,12 +121,12 @@ pub fn grid_search(
     grid_basins(model, map, camera, pose, grid, 1, 0.0)
         .into_iter()
         .next()
-        .unwrap_or(*pose)
+        .map_or(*pose, |(_, p)| p)
 }
 
 /// The `count` best rotations of `pose` on `grid` by the chamfer score, each at least
-/// `apart_deg` from the better ones: the candidate basins, best first. The unrotated pose
-/// is among the candidates.
+/// `apart_deg` from the better ones, with their scores: the candidate basins, best first.
+/// The unrotated pose is among the candidates.
 pub fn grid_basins(
     model: &[ModelEdge],
     map: &EdgeMap,
@@ -135,7 +135,7 @@ pub fn grid_basins(
     grid: &SearchGrid,
     count: usize,
     apart_deg: f64,
-) -> Vec<Isometry3<f64>> {
+) -> Vec<(f64, Isometry3<f64>)> {
     let SearchGrid {
         half_deg,
         half_roll_deg,
@@ -157,21 +157,21 @@ pub fn grid_basins(
         })
         .collect();
     scored.sort_by(best_first);
-    let mut picked: Vec<Vector3<f64>> = Vec::new();
-    for (_, idx) in scored {
+    let mut picked: Vec<(f64, Vector3<f64>)> = Vec::new();
+    for (s, idx) in scored {
         if picked.len() >= count {
             break;
         }
         let w = candidates[idx];
-        if picked.iter().all(|p| (p - w).norm() >= apart_deg) {
-            picked.push(w);
+        if picked.iter().all(|(_, p)| (p - w).norm() >= apart_deg) {
+            picked.push((s, w));
         }
     }
     picked
         .into_iter()
-        .map(|w| {
+        .map(|(s, w)| {
             let w = w.map(f64::to_radians);
-            exp(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z)) * pose
+            (s, exp(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z)) * pose)
         })
         .collect()
 }
@@ -353,8 +353,13 @@ pub fn refine(
     Some(pose)
 }
 
-/// The weighted support of `pose`: the sum of the Tukey weights of the model edges
-/// associated within `gate_px`, to compare candidate basins on one edge map.
+/// The support of `pose`: the Tukey-weighted share of the model edges in view that find a
+/// compatible image edge within `gate_px`, to compare candidate basins on one edge map. A
+/// share and not a sum: a camera put in the wrong place sees depth jumps the LiDAR's own
+/// viewpoint hides (its shadows), and a wrong basin that turns dense structure into view has
+/// more model edges, so summed weights favoured such basins (a thermal scene whose true pose
+/// has 137 contours in view, 79 % of them supported, lost to basins with 248-281 contours,
+/// 65-67 % supported).
 pub fn support(
     model: &[ModelEdge],
     map: &EdgeMap,
@@ -362,10 +367,19 @@ pub fn support(
     pose: &Isometry3<f64>,
     gate_px: f64,
 ) -> f64 {
-    associate(model, map, camera, pose, gate_px, f64::INFINITY)
+    let weight: f64 = associate(model, map, camera, pose, gate_px, f64::INFINITY)
         .iter()
         .map(|r| r.w)
-        .sum()
+        .sum();
+    let in_view = model
+        .iter()
+        .filter(|m| pixel(camera, &(pose * m.point)).is_some())
+        .count();
+    if in_view == 0 {
+        0.0
+    } else {
+        weight / in_view as f64
+    }
 }
 
 /// The 6-vector delta (translation, rotation vector; camera axes) with exp(delta) b = a.

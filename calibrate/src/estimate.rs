@@ -2,41 +2,56 @@
 //! estimate, and the uncertainty of the result.
 
 use crate::align::{
-    assess, delta_between, grid_basins, grid_search, refine, support, translation_search,
-    Alignment, SearchGrid, TranslationGrid,
+    assess, delta_between, grid_basins, grid_search, refine, shifted_keeping, support,
+    translation_search, Alignment, SearchGrid, TranslationGrid,
 };
 use crate::edges::{edge_map, EdgeMap};
 use crate::image::Gray;
 use crate::input::LidarPoint;
 use crate::projector::Projector;
-use crate::render::{cell_scale, render, ModelEdge};
+use crate::render::{cell_scale, render, EdgeKind, ModelEdge};
 use irispath_calib::CameraModel;
-use nalgebra::{Isometry3, Matrix6};
+use nalgebra::{Isometry3, Matrix6, Vector3};
 
 /// Projected LiDAR points per rendered cell.
 const POINTS_PER_CELL: f64 = 1.5;
+/// Fewest model edges in view for a search.
+const MIN_MODEL_EDGES: usize = 50;
 /// Half width of the coarse rotation search about the camera's x and y axes, degrees.
 const SEARCH_HALF_DEG: f64 = 6.0;
 /// ... about its optical axis, degrees.
 const SEARCH_ROLL_DEG: f64 = 3.0;
-/// Association gates of the refinement levels, degrees of view.
-const GATES_DEG: [f64; 4] = [0.8, 0.4, 0.2, 0.12];
+/// Association gates of the refinement levels, degrees of view (0.6 between 0.8 and 0.4:
+/// a thermal estimate 3 cm off after the first level, its near edges 7 px from the image's,
+/// lost them at 0.4).
+const GATES_DEG: [f64; 5] = [0.8, 0.6, 0.4, 0.2, 0.12];
 /// Smallest association gate, pixels.
 const MIN_GATE_PX: f64 = 1.5;
 /// Re-renderings per level.
 const RENDERS_PER_LEVEL: usize = 3;
 /// Gauss-Newton iterations per rendering.
 const ITERATIONS: usize = 6;
-/// Candidate basins of the coarse search carried through the first refinement level.
-const BASINS: usize = 3;
+/// Candidate basins of the coarse search (on the contours) carried through the first
+/// refinement level.
+const BASINS: usize = 4;
+/// ... and of the coarse search on all model edges, where some are reflectivity edges.
+const ALL_EDGE_BASINS: usize = 2;
+/// The camera shifts (metres, along each of its axes either way) from which the coarse
+/// rotation search also starts, each with the turn that keeps the model in view: a 10 cm
+/// error of the guess leaves a parallax between near and far edges that no rotation
+/// absorbs (along the optical axis a change of scale), and the rotation search alone
+/// settled 3-9 degrees off in 10 of 30 lab scenes.
+const SEARCH_SHIFT_M: f64 = 0.08;
 /// Least separation of two candidate basins, degrees.
 const BASINS_APART_DEG: f64 = 1.5;
 /// Side of the bootstrap tiles, a share of the image width (an object's edges move together).
 const BOOTSTRAP_TILE_SHARE: f64 = 0.2;
 /// The change of the estimate over the last level, in sigmas of its bias term.
 const LAST_LEVEL_CHANGE_SIGMAS: f64 = 0.5;
-/// Rival basins with at least this share of the chosen one's support count in its sigma.
-const RIVAL_SUPPORT_SHARE: f64 = 0.5;
+/// Rival basins with at least this share of the chosen one's support count in its sigma (the
+/// supports are shares of the model edges; over seeds 1-10 of the lab scenes the basins 5 cm
+/// or more off had 6-60 % less support than the true one).
+const RIVAL_SUPPORT_SHARE: f64 = 0.95;
 /// The translation grids (half width, step; metres) tried at the first level, from each
 /// candidate basin (the guess may be 10 cm off, which the rotation search mostly absorbs),
 /// and at each later level.
@@ -184,7 +199,7 @@ pub fn basins(input: &PairInput<'_>) -> Result<Basins, EstimateFailure> {
     let camera = &setup.camera;
     let scale = cell_scale(input.points, camera, &input.guess, POINTS_PER_CELL);
     let model = setup.model_at(&input.guess, scale);
-    if model.len() < 50 {
+    if model.len() < MIN_MODEL_EDGES {
         return Err(EstimateFailure::NoStructure(model.len()));
     }
     // Coarse: the rotation basins on a blurred image.
@@ -207,27 +222,73 @@ pub fn basins(input: &PairInput<'_>) -> Result<Basins, EstimateFailure> {
         sigma_px: coarse_sigma * 0.6,
     };
     let (gate0, map0) = setup.level(GATES_DEG[0]);
-    let mut candidates = Vec::new();
-    for start in grid_basins(
-        &model,
-        &coarse,
-        camera,
-        &input.guess,
-        &wide,
-        BASINS,
-        BASINS_APART_DEG,
-    ) {
-        let start = grid_search(&model, &coarse, camera, &start, &fine);
-        let Some(pose) = setup.run_level(start, gate0, &map0, scale) else {
+    // The coarse search on the occluding contours (a reflectivity pattern repeats, as a
+    // striped floor does, and its edges match the image one stripe off), and where there are
+    // reflectivity edges on all edges as well (a scene with few contours).
+    let contours: Vec<ModelEdge> = model
+        .iter()
+        .filter(|m| m.kind == EdgeKind::Contour)
+        .copied()
+        .collect();
+    let searches: &[(&[ModelEdge], usize)] = if contours.len() < model.len() {
+        &[(&contours, BASINS), (&model, ALL_EDGE_BASINS)]
+    } else {
+        &[(&model, BASINS)]
+    };
+    let shifts = shifted_starts(&model, &input.guess);
+    let mut starts: Vec<(&[ModelEdge], Isometry3<f64>)> = Vec::new();
+    for &(edges, count) in searches {
+        if edges.len() < MIN_MODEL_EDGES {
             continue;
-        };
-        let (s, pose) = setup.try_shift(pose, gate0, &map0, &WIDE_SHIFTS, scale);
-        candidates.push((s, pose));
+        }
+        let mut found: Vec<(f64, Isometry3<f64>)> = shifts
+            .iter()
+            .flat_map(|base| {
+                grid_basins(edges, &coarse, camera, base, &wide, count, BASINS_APART_DEG)
+            })
+            .collect();
+        // Best first, ties in search order.
+        found.sort_by(|a, b| b.0.total_cmp(&a.0));
+        starts.extend(found.into_iter().take(count).map(|(_, p)| (edges, p)));
     }
+    use rayon::prelude::*;
+    let refined: Vec<Option<(f64, Isometry3<f64>)>> = starts
+        .into_par_iter()
+        .map(|(edges, start)| {
+            let start = grid_search(edges, &coarse, camera, &start, &fine);
+            let pose = setup.run_level(start, gate0, &map0, scale)?;
+            Some(setup.try_shift(pose, gate0, &map0, &WIDE_SHIFTS, scale))
+        })
+        .collect();
+    let candidates: Vec<(f64, Isometry3<f64>)> = refined.into_iter().flatten().collect();
     if candidates.is_empty() {
         return Err(EstimateFailure::Lost);
     }
     Ok(Basins { candidates, scale })
+}
+
+/// The poses the coarse rotation search starts from: `guess`, and `guess` moved by
+/// [`SEARCH_SHIFT_M`] either way along each camera axis, turned to keep the centroid of
+/// `model` (in view at the guess) where it was.
+fn shifted_starts(model: &[ModelEdge], guess: &Isometry3<f64>) -> Vec<Isometry3<f64>> {
+    let in_view: Vec<Vector3<f64>> = model
+        .iter()
+        .map(|m| (guess * m.point).coords)
+        .filter(|p| p.z > 0.0)
+        .collect();
+    let mut out = vec![*guess];
+    if in_view.is_empty() {
+        return out;
+    }
+    let centroid = in_view.iter().sum::<Vector3<f64>>() / in_view.len() as f64;
+    for axis in 0..3 {
+        for sign in [1.0, -1.0] {
+            let mut t = Vector3::zeros();
+            t[axis] = sign * SEARCH_SHIFT_M;
+            out.push(shifted_keeping(guess, &t, &centroid));
+        }
+    }
+    out
 }
 
 /// The later levels from candidate `chosen` of `basins`, and the uncertainty.

@@ -5,10 +5,14 @@
 //! does not repeat), rendered into each camera at the current estimate (z-buffer, points seen
 //! through gaps removed, holes filled), and the model edges of the rendering (occluding
 //! contours, and for RGB reflectivity steps) are aligned with the edges of the camera's mean
-//! frame: a rotation grid search on a chamfer score, then Gauss-Newton on point-to-edge
-//! distances with Tukey weights over shrinking gates, re-rendering at every estimate; at each
-//! gate a translation grid (shifts with the rotation that keeps the model in view, so only the
-//! near-far parallax changes) is tried, and kept where the edges support it better. Whole
+//! frame: a rotation grid search on a chamfer score (of the contours, and for RGB of all
+//! edges too; from the guess and from it shifted 8 cm either way along each camera axis),
+//! then Gauss-Newton on point-to-edge distances with Tukey weights over shrinking gates,
+//! re-rendering at every estimate; at each gate a translation grid (shifts with the rotation
+//! that keeps the model in view, so only the near-far parallax changes) is tried, and kept
+//! where the edges support it better. Basins are compared by the share of their model edges
+//! in view that the image supports; each pair renders only the points it may see over the
+//! search ([`frustum`]), and the candidates, and the pairs' last levels, run in parallel. Whole
 //! edges and visibility are used, no descriptors: thermal and LiDAR reflectivity share no
 //! texture. RGB from IR is composed through the LiDAR; where both cameras are calibrated
 //! against one LiDAR, their candidate basins are chosen together, by how well the two images'
@@ -20,6 +24,7 @@ pub mod align;
 pub mod edges;
 mod error;
 pub mod estimate;
+pub mod frustum;
 pub mod image;
 pub mod input;
 pub mod joint;
@@ -127,15 +132,22 @@ fn pose_text(t: &nalgebra::Isometry3<f64>) -> String {
         .join(",")
 }
 
-/// A staged pair: the pair, camera and LiDAR frames, camera model, guess, candidate basins.
-type Staged<'a> = (
-    Pair,
-    String,
-    String,
-    &'a irispath_calib::CameraModel,
-    nalgebra::Isometry3<f64>,
-    Basins,
-);
+/// How far beyond the image's bounds at the guess (degrees) the points a pair's alignment
+/// renders reach: the rotation search's 6 degrees, and the parallax of its shifts.
+const VIEW_MARGIN_DEG: f64 = 15.0;
+
+/// A pair between its candidate basins and its estimate.
+struct Staged<'a> {
+    pair: Pair,
+    camera_frame: String,
+    lidar_frame: String,
+    camera: &'a irispath_calib::CameraModel,
+    /// x_camera = guess x_lidar.
+    guess: nalgebra::Isometry3<f64>,
+    /// The LiDAR's points the camera may see over the search ([`frustum::in_view`]).
+    points: Vec<input::LidarPoint>,
+    basins: Basins,
+}
 
 /// The basin each staged pair goes on with: where an IR and an RGB pair share a LiDAR, the
 /// combination that best agrees across the two cameras as well as with the LiDAR
@@ -147,9 +159,9 @@ fn choose_basins(
 ) -> Vec<usize> {
     let mut chosen: Vec<usize> = staged
         .iter()
-        .map(|s| s.5.most_supported().unwrap_or(0))
+        .map(|s| s.basins.most_supported().unwrap_or(0))
         .collect();
-    let at = |c: CameraRole| staged.iter().position(|s| s.0.camera == c);
+    let at = |c: CameraRole| staged.iter().position(|s| s.pair.camera == c);
     let (Some(i), Some(r)) = (at(CameraRole::Ir), at(CameraRole::Rgb)) else {
         return chosen;
     };
@@ -157,11 +169,11 @@ fn choose_basins(
     let (Some((ir_img, _)), Some((rgb_img, _)), Some((points, _))) = (
         images.get(&CameraRole::Ir),
         images.get(&CameraRole::Rgb),
-        clouds.get(&ir.0.lidar),
+        clouds.get(&ir.pair.lidar),
     ) else {
         return chosen;
     };
-    if ir.0.lidar != rgb.0.lidar {
+    if ir.pair.lidar != rgb.pair.lidar {
         return chosen;
     }
     let view = |img: &image::Gray, camera| {
@@ -171,10 +183,10 @@ fn choose_basins(
             joint::BLUR_DEG,
         )
     };
-    let (ir_view, rgb_view) = (view(ir_img, ir.3), view(rgb_img, rgb.3));
+    let (ir_view, rgb_view) = (view(ir_img, ir.camera), view(rgb_img, rgb.camera));
     let (ci, cr) = joint::choose(
-        (&ir_view, &ir.5.candidates, ir.5.scale),
-        (&rgb_view, &rgb.5.candidates, rgb.5.scale),
+        (&ir_view, &ir.basins.candidates, ir.basins.scale),
+        (&rgb_view, &rgb.basins.candidates, rgb.basins.scale),
         points,
     );
     chosen[i] = ci;
@@ -266,10 +278,11 @@ pub fn calibrate(
             .graph
             .pose(&lf, &cf)
             .map_err(|e| missing(format!("no transform between `{lf}` and `{cf}` ({e})")))?;
+        let points = frustum::in_view(&clouds[&p.lidar].0, camera, &guess, VIEW_MARGIN_DEG);
         let input = PairInput {
             image: img,
             camera,
-            points: &clouds[&p.lidar].0,
+            points: &points,
             guess,
             reflectivity_edges: p.camera == CameraRole::Rgb,
         };
@@ -283,21 +296,45 @@ pub fn calibrate(
                 "candidate basin"
             );
         }
-        staged.push((*p, cf, lf, camera, guess, b));
+        staged.push(Staged {
+            pair: *p,
+            camera_frame: cf,
+            lidar_frame: lf,
+            camera,
+            guess,
+            points,
+            basins: b,
+        });
     }
     let chosen = choose_basins(&staged, &images, &clouds);
+    // The pairs' later levels side by side (each renders on one thread).
+    use rayon::prelude::*;
+    let finished: Vec<Result<align::Alignment, CalibrateError>> = staged
+        .par_iter()
+        .zip(&chosen)
+        .map(|(s, &chosen)| {
+            let input = PairInput {
+                image: &images[&s.pair.camera].0,
+                camera: s.camera,
+                points: &s.points,
+                guess: s.guess,
+                reflectivity_edges: s.pair.camera == CameraRole::Rgb,
+            };
+            finish(&input, &s.basins, chosen).map_err(|f| failure(&s.pair, f))
+        })
+        .collect();
     let mut estimates = Vec::new();
-    for ((p, cf, lf, camera, guess, b), chosen) in staged.into_iter().zip(chosen) {
-        let (img, n_frames) = &images[&p.camera];
-        let (points, scans) = &clouds[&p.lidar];
-        let input = PairInput {
-            image: img,
-            camera,
-            points,
+    for (staged, a) in staged.into_iter().zip(finished) {
+        let a = a?;
+        let Staged {
+            pair: p,
+            camera_frame: cf,
+            lidar_frame: lf,
             guess,
-            reflectivity_edges: p.camera == CameraRole::Rgb,
-        };
-        let a = finish(&input, &b, chosen).map_err(|f| failure(&p, f))?;
+            ..
+        } = staged;
+        let (_, n_frames) = &images[&p.camera];
+        let (points, scans) = &clouds[&p.lidar];
         tracing::info!(
             camera = p.camera.name(),
             lidar = p.lidar.name(),

@@ -97,21 +97,25 @@ fn seeded_lab_scenes_calibrate_within_tolerance() {
             );
             let (t, r) = error(&p.estimate, &iso(true_t));
             assert!(
-                t < 2.5 && r < 0.5,
+                t < 1.5 && r < 0.3,
                 "seed {seed} {}: {t:.2} cm {r:.3} deg",
                 p.camera.name()
             );
             assert!(p.residual_px < 1.5, "{}", p.residual_px);
             // The sigmas carry the rival basins' distance where the edges support one nearly
-            // as well (tens of centimetres when that one is far): positive and bounded only.
-            assert!(p.sigma_t_m().iter().all(|s| *s > 0.0 && *s < 0.5));
+            // as well; on these scenes none does, and the sigmas are centimetres.
+            assert!(
+                p.sigma_t_m().iter().all(|s| *s > 0.0 && *s < 0.05),
+                "{:?}",
+                p.sigma_t_m()
+            );
         }
         let (t, r) = error(
             &out.rgb_from_ir.expect("rgb from ir"),
             &iso(&truth.rgb_from_ir),
         );
         assert!(
-            t < 4.0 && r < 0.7,
+            t < 2.0 && r < 0.4,
             "seed {seed} rgb-ir: {t:.2} cm {r:.3} deg"
         );
 
