@@ -12,6 +12,7 @@ use crate::projector::Projector;
 use crate::render::{cell_scale, render, EdgeKind, ModelEdge};
 use irispath_calib::CameraModel;
 use nalgebra::{Isometry3, Matrix6, Vector3};
+use rayon::prelude::*;
 
 /// Projected LiDAR points per rendered cell.
 const POINTS_PER_CELL: f64 = 1.5;
@@ -39,8 +40,8 @@ const ALL_EDGE_BASINS: usize = 2;
 /// The camera shifts (metres, along each of its axes either way) from which the coarse
 /// rotation search also starts, each with the turn that keeps the model in view: a 10 cm
 /// error of the guess leaves a parallax between near and far edges that no rotation
-/// absorbs (along the optical axis a change of scale), and the rotation search alone
-/// settled 3-9 degrees off in 10 of 30 lab scenes.
+/// absorbs (along the optical axis a change of scale), and the rotation search from the
+/// guess alone left one camera 1-9 degrees off in 10 of 30 lab scenes.
 const SEARCH_SHIFT_M: f64 = 0.08;
 /// Least separation of two candidate basins, degrees.
 const BASINS_APART_DEG: f64 = 1.5;
@@ -49,8 +50,8 @@ const BOOTSTRAP_TILE_SHARE: f64 = 0.2;
 /// The change of the estimate over the last level, in sigmas of its bias term.
 const LAST_LEVEL_CHANGE_SIGMAS: f64 = 0.5;
 /// Rival basins with at least this share of the chosen one's support count in its sigma (the
-/// supports are shares of the model edges; over seeds 1-10 of the lab scenes the basins 5 cm
-/// or more off had 6-60 % less support than the true one).
+/// supports are shares of the model edges; in nine lab scenes probed, the candidates 5 cm or
+/// more off had 5-60 % less support than the best one).
 const RIVAL_SUPPORT_SHARE: f64 = 0.95;
 /// The translation grids (half width, step; metres) tried at the first level, from each
 /// candidate basin (the guess may be 10 cm off, which the rotation search mostly absorbs),
@@ -223,8 +224,8 @@ pub fn basins(input: &PairInput<'_>) -> Result<Basins, EstimateFailure> {
     };
     let (gate0, map0) = setup.level(GATES_DEG[0]);
     // The coarse search on the occluding contours (a reflectivity pattern repeats, as a
-    // striped floor does, and its edges match the image one stripe off), and where there are
-    // reflectivity edges on all edges as well (a scene with few contours).
+    // striped floor does, and its edges match the image one stripe off), and, where the model
+    // has reflectivity edges, on all its edges as well (for scenes with few contours).
     let contours: Vec<ModelEdge> = model
         .iter()
         .filter(|m| m.kind == EdgeKind::Contour)
@@ -251,7 +252,6 @@ pub fn basins(input: &PairInput<'_>) -> Result<Basins, EstimateFailure> {
         found.sort_by(|a, b| b.0.total_cmp(&a.0));
         starts.extend(found.into_iter().take(count).map(|(_, p)| (edges, p)));
     }
-    use rayon::prelude::*;
     let refined: Vec<Option<(f64, Isometry3<f64>)>> = starts
         .into_par_iter()
         .map(|(edges, start)| {

@@ -1,7 +1,8 @@
 //! The points a camera may see while its pose is searched: the cloud's share inside the
 //! image's angular bounds at the guess, widened by a margin for the search's turns and
-//! shifts. Every rendering of a pair projects the whole cloud, and a camera sees a third of a
-//! 360-degree LiDAR's points at most, so the alignment renders this share instead.
+//! shifts. Each rendering projects every point it is given, and a camera sees a fraction of
+//! a 360-degree LiDAR's points (a fifth in a lab scene: 322 k and 289 k of 1.6 M for the
+//! thermal and the RGB camera), so the alignment renders this share only.
 
 use crate::input::LidarPoint;
 use irispath_calib::CameraModel;

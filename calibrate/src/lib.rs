@@ -44,6 +44,7 @@ use estimate::{basins, finish, Basins, EstimateFailure, PairInput};
 use irispath_converters::run::{load_calibration, role_frames};
 use irispath_converters::Run;
 use irispath_ingest::role::SensorRole;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -279,6 +280,12 @@ pub fn calibrate(
             .pose(&lf, &cf)
             .map_err(|e| missing(format!("no transform between `{lf}` and `{cf}` ({e})")))?;
         let points = frustum::in_view(&clouds[&p.lidar].0, camera, &guess, VIEW_MARGIN_DEG);
+        tracing::debug!(
+            camera = p.camera.name(),
+            points = points.len(),
+            of = clouds[&p.lidar].0.len(),
+            "points the search may see"
+        );
         let input = PairInput {
             image: img,
             camera,
@@ -308,7 +315,6 @@ pub fn calibrate(
     }
     let chosen = choose_basins(&staged, &images, &clouds);
     // The pairs' later levels side by side (each renders on one thread).
-    use rayon::prelude::*;
     let finished: Vec<Result<align::Alignment, CalibrateError>> = staged
         .par_iter()
         .zip(&chosen)
