@@ -200,19 +200,9 @@ pub fn translation_search(
     grid: &TranslationGrid,
 ) -> Isometry3<f64> {
     let stride = model.len().div_ceil(SEARCH_EDGES).max(1);
-    let in_view: Vec<Vector3<f64>> = model
-        .iter()
-        .step_by(stride)
-        .map(|m| (pose * m.point).coords)
-        .filter(|p| p.z > 0.0)
-        .collect();
-    if in_view.is_empty() {
+    let Some(centroid) = centroid_ahead(model, pose, stride) else {
         return *pose;
-    }
-    let centroid = in_view.iter().sum::<Vector3<f64>>() / in_view.len() as f64;
-    if centroid.norm_squared() <= 0.0 {
-        return *pose;
-    }
+    };
     let n = (grid.half_m / grid.step_m).round() as i32;
     let offsets = lattice(n, n, grid.step_m);
     let candidate = |t: &Vector3<f64>| shifted_keeping(pose, t, &centroid);
@@ -230,6 +220,26 @@ pub fn translation_search(
         Some((s, idx)) if s > unmoved => candidate(&offsets[idx]),
         _ => *pose,
     }
+}
+
+/// The mean camera-frame position at `pose` of every `stride`-th model edge in front of the
+/// camera; None where none is, or where the mean is the camera centre.
+pub fn centroid_ahead(
+    model: &[ModelEdge],
+    pose: &Isometry3<f64>,
+    stride: usize,
+) -> Option<Vector3<f64>> {
+    let ahead: Vec<Vector3<f64>> = model
+        .iter()
+        .step_by(stride.max(1))
+        .map(|m| (pose * m.point).coords)
+        .filter(|p| p.z > 0.0)
+        .collect();
+    if ahead.is_empty() {
+        return None;
+    }
+    let centroid = ahead.iter().sum::<Vector3<f64>>() / ahead.len() as f64;
+    (centroid.norm_squared() > 0.0).then_some(centroid)
 }
 
 /// `pose` moved by `t` (camera axes) and turned so that the camera-frame point `centroid`

@@ -2,8 +2,8 @@
 //! estimate, and the uncertainty of the result.
 
 use crate::align::{
-    assess, delta_between, grid_basins, grid_search, refine, shifted_keeping, support,
-    translation_search, Alignment, SearchGrid, TranslationGrid,
+    assess, centroid_ahead, delta_between, grid_basins, grid_search, refine, shifted_keeping,
+    support, translation_search, Alignment, SearchGrid, TranslationGrid,
 };
 use crate::edges::{edge_map, EdgeMap};
 use crate::image::Gray;
@@ -271,16 +271,10 @@ pub fn basins(input: &PairInput<'_>) -> Result<Basins, EstimateFailure> {
 /// [`SEARCH_SHIFT_M`] either way along each camera axis, turned to keep the centroid of
 /// `model` (in view at the guess) where it was.
 fn shifted_starts(model: &[ModelEdge], guess: &Isometry3<f64>) -> Vec<Isometry3<f64>> {
-    let in_view: Vec<Vector3<f64>> = model
-        .iter()
-        .map(|m| (guess * m.point).coords)
-        .filter(|p| p.z > 0.0)
-        .collect();
     let mut out = vec![*guess];
-    if in_view.is_empty() {
+    let Some(centroid) = centroid_ahead(model, guess, 1) else {
         return out;
-    }
-    let centroid = in_view.iter().sum::<Vector3<f64>>() / in_view.len() as f64;
+    };
     for axis in 0..3 {
         for sign in [1.0, -1.0] {
             let mut t = Vector3::zeros();
