@@ -399,6 +399,19 @@ pub fn delta_between(a: &Isometry3<f64>, b: &Isometry3<f64>) -> Vector6<f64> {
     Vector6::new(t.x, t.y, t.z, w.x, w.y, w.z)
 }
 
+/// The adjoint of `t` for deltas (translation, rotation vector) left-multiplied: exp(Ad d) t
+/// = t exp(d) to first order, so a delta of the frame `t` maps from is Ad d in the frame it
+/// maps to (a covariance C there is Ad C Ad^T).
+pub fn adjoint(t: &Isometry3<f64>) -> Matrix6<f64> {
+    let r = t.rotation.to_rotation_matrix().into_inner();
+    let tx = t.translation.vector.cross_matrix();
+    let mut a = Matrix6::zeros();
+    a.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+    a.fixed_view_mut::<3, 3>(0, 3).copy_from(&(tx * r));
+    a.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
+    a
+}
+
 /// A small deterministic generator for the bootstrap.
 struct SplitMix(u64);
 
@@ -498,6 +511,18 @@ mod tests {
         let near = centroid * 0.5;
         let across = 1.0 - dir(at(&moved, &near)).dot(&dir(near));
         assert!(across > 10.0 * (1.0 - kept), "{across} vs {kept}");
+        // The adjoint carries a delta through a pose.
+        let t = Isometry3::from_parts(
+            Translation3::new(0.3, -0.1, 0.2),
+            UnitQuaternion::from_euler_angles(0.2, -0.4, 0.1),
+        );
+        let d = Vector6::new(1e-3, -2e-3, 5e-4, 1e-3, 2e-3, -3e-3);
+        let carried = exp(&(adjoint(&t) * d)) * t;
+        let direct = t * exp(&d);
+        let gap = (carried.to_homogeneous() - direct.to_homogeneous()).norm();
+        // Second order in d (the exp here is not SE(3)'s); d itself moves t by ~4e-3.
+        assert!(gap < 1e-4, "{gap}");
+        assert!((t.to_homogeneous() - direct.to_homogeneous()).norm() > 1e-3);
         // No shift, no change.
         assert_eq!(shifted_keeping(&pose, &Vector3::zeros(), &centroid), pose);
     }

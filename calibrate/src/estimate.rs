@@ -5,6 +5,7 @@ use crate::align::{
     assess, centroid_ahead, delta_between, grid_basins, grid_search, refine, shifted_keeping,
     support, translation_search, Alignment, SearchGrid, TranslationGrid,
 };
+use crate::carry::{self, CarriedEdge};
 use crate::edges::{edge_map, EdgeMap};
 use crate::image::Gray;
 use crate::input::LidarPoint;
@@ -26,6 +27,8 @@ const SEARCH_ROLL_DEG: f64 = 3.0;
 /// a thermal estimate 3 cm off after the first level, its near edges 7 px from the image's,
 /// lost them at 0.4).
 const GATES_DEG: [f64; 5] = [0.8, 0.6, 0.4, 0.2, 0.12];
+/// The levels run again with another camera's carried edges ([`polish`]).
+const POLISH_LEVELS: usize = 2;
 /// Smallest association gate, pixels.
 const MIN_GATE_PX: f64 = 1.5;
 /// Re-renderings per level.
@@ -47,6 +50,8 @@ const SEARCH_SHIFT_M: f64 = 0.08;
 const BASINS_APART_DEG: f64 = 1.5;
 /// Side of the bootstrap tiles, a share of the image width (an object's edges move together).
 const BOOTSTRAP_TILE_SHARE: f64 = 0.2;
+/// The systematic error of the model edges' placement, rendered cells ([`placement_covariance`]).
+const PLACEMENT_CELLS: f64 = 0.25;
 /// The change of the estimate over the last level, in sigmas of its bias term.
 const LAST_LEVEL_CHANGE_SIGMAS: f64 = 0.5;
 /// Rival basins with at least this share of the chosen one's support count in its sigma (the
@@ -73,6 +78,8 @@ pub struct PairInput<'a> {
     pub guess: Isometry3<f64>,
     /// Whether LiDAR reflectivity edges are expected to show in the image (RGB).
     pub reflectivity_edges: bool,
+    /// Another camera's edges carried into the LiDAR frame, aligned with as well.
+    pub carried: &'a [CarriedEdge],
 }
 
 /// Why a pair could not be estimated.
@@ -125,7 +132,15 @@ impl<'a> Setup<'a> {
 
     fn model_at(&self, pose: &Isometry3<f64>, scale: f64) -> Vec<ModelEdge> {
         let (points, edges) = (self.input.points, self.input.reflectivity_edges);
-        render(points, &self.camera, pose, scale).edges(points, pose, edges)
+        let rendering = render(points, &self.camera, pose, scale);
+        let mut model = rendering.edges(points, pose, edges);
+        model.extend(carry::model_edges(
+            self.input.carried,
+            &self.camera,
+            pose,
+            &rendering,
+        ));
+        model
     }
 
     /// The association gate (pixels) and edge map of a level.
@@ -291,13 +306,66 @@ pub fn finish(
     basins: &Basins,
     chosen: usize,
 ) -> Result<Alignment, EstimateFailure> {
+    let &(_, start) = basins.candidates.get(chosen).ok_or(EstimateFailure::Lost)?;
+    levels_from(input, basins, chosen, start, &GATES_DEG[1..])
+}
+
+/// The last [`POLISH_LEVELS`] levels again from `pose` (the estimate [`finish`] gave from
+/// candidate `chosen`), with the input's carried edges, and the uncertainty.
+pub fn polish(
+    input: &PairInput<'_>,
+    basins: &Basins,
+    chosen: usize,
+    pose: Isometry3<f64>,
+) -> Result<Alignment, EstimateFailure> {
+    levels_from(
+        input,
+        basins,
+        chosen,
+        pose,
+        &GATES_DEG[GATES_DEG.len() - POLISH_LEVELS..],
+    )
+}
+
+/// The edges of the input's image at the last level's smoothing, carried into the LiDAR frame
+/// by the depth of its points at `pose` ([`carry::carry`]), about one per pixel of `to` (the
+/// camera they are for; on the lab scenes, every edgel of the 1024x768 RGB image for the
+/// 320x256 thermal one gave 0.58 cm / 0.140 deg median there, every second 0.53 / 0.139, with
+/// the composed T_rgb_ir 0.66 / 0.132 and 0.56 / 0.127).
+pub fn carried_edges(
+    input: &PairInput<'_>,
+    basins: &Basins,
+    pose: &Isometry3<f64>,
+    to: &CameraModel,
+) -> Vec<CarriedEdge> {
+    let setup = Setup::new(input);
+    let (_, map) = setup.level(GATES_DEG[GATES_DEG.len() - 1]);
+    let rendering = render(input.points, &setup.camera, pose, basins.scale);
+    let keep_every = (input.camera.fx / to.fx.max(1e-9)).round().max(1.0) as usize;
+    carry::carry(
+        &map,
+        &setup.camera,
+        pose,
+        &rendering,
+        input.points,
+        keep_every,
+    )
+}
+
+/// The levels of `gates_deg` from `start`, and the uncertainty.
+fn levels_from(
+    input: &PairInput<'_>,
+    basins: &Basins,
+    chosen: usize,
+    start: Isometry3<f64>,
+    gates_deg: &[f64],
+) -> Result<Alignment, EstimateFailure> {
     let setup = Setup::new(input);
     let scale = basins.scale;
-    let &(_, start) = basins.candidates.get(chosen).ok_or(EstimateFailure::Lost)?;
     let mut pose = start;
     let mut before_last = pose;
     let mut last = None;
-    for gate_deg in &GATES_DEG[1..] {
+    for gate_deg in gates_deg {
         let (gate, m) = setup.level(*gate_deg);
         before_last = pose;
         pose = setup
@@ -311,8 +379,48 @@ pub fn finish(
     let tile_px = BOOTSTRAP_TILE_SHARE * f64::from(input.camera.width);
     let mut alignment = assess(&model, &map, &setup.camera, &pose, last_gate, tile_px)
         .ok_or(EstimateFailure::Lost)?;
-    alignment.covariance += bias_covariance(&pose, &before_last, chosen, &basins.candidates);
+    alignment.covariance += bias_covariance(&pose, &before_last, chosen, &basins.candidates)
+        + placement_covariance(&model, &setup.camera, &pose, scale);
     Ok(alignment)
+}
+
+/// What no resampling of the edges sees: their placement is systematic to a share of a
+/// rendered cell ([`PLACEMENT_CELLS`]; the contours' offset into the silhouette is modelled as
+/// a quarter cell, which left the thermal estimates 0.08 deg off about one axis where half a
+/// cell left none), and such an error moves every edge alike. Each of the six ways it can
+/// move them (across the image either way, about the optical axis, in scale) counts once, as
+/// the pose change that absorbs it at the model's median depth and radius from the image
+/// centre.
+fn placement_covariance(
+    model: &[ModelEdge],
+    camera: &Projector<'_>,
+    pose: &Isometry3<f64>,
+    scale: f64,
+) -> Matrix6<f64> {
+    let c = camera.camera;
+    let mut depth = Vec::new();
+    let mut radius = Vec::new();
+    for m in model {
+        let p = pose * m.point;
+        if let Some(px) = camera.project(&p) {
+            depth.push(p.z);
+            radius.push((px.x - c.cx).hypot(px.y - c.cy));
+        }
+    }
+    if depth.is_empty() {
+        return Matrix6::zeros();
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (z, r) = (median(&mut depth), median(&mut radius).max(1.0));
+    let px = PLACEMENT_CELLS / scale.max(1e-3);
+    let f = c.fx.max(1e-9);
+    let sigmas = [px * z / f, px * z / f, px * z / r, px / f, px / f, px / r];
+    Matrix6::from_diagonal(&nalgebra::Vector6::from_iterator(
+        sigmas.iter().map(|s| s * s),
+    ))
 }
 
 /// What the tile bootstrap cannot see: how far the last level still moved the estimate (the

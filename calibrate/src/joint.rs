@@ -13,10 +13,6 @@ use crate::projector::Projector;
 use crate::render::{render, Rendering, EMPTY};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 
-/// Relative depth within which a point counts as the surface the other camera sees.
-const SAME_SURFACE_RELATIVE: f64 = 0.03;
-/// ... plus this, metres.
-const SAME_SURFACE_M: f64 = 0.03;
 /// Smoothing of the images for the comparison, degrees of view (both cameras alike).
 pub const BLUR_DEG: f64 = 0.25;
 
@@ -96,7 +92,7 @@ pub fn agreement(
         let (Some(u_from), Some(u_to)) = (from.pixel(&x_from), to.pixel(&x_to)) else {
             continue;
         };
-        if to_render.is_some_and(|r| !seen(r, &u_to, x_to.z)) {
+        if to_render.is_some_and(|r| !r.shows(&u_to, x_to.z)) {
             continue;
         }
         let (Some(g_from), Some(g_to)) = (from.gradient(&u_from), to.gradient(&u_to)) else {
@@ -133,20 +129,6 @@ pub fn agreement(
         0.0
     };
     Agreement { edges, samples }
-}
-
-/// Whether the surface the RGB rendering shows at `px` is the point at depth `z` (not hidden
-/// by something nearer that the IR camera, standing elsewhere, sees past).
-fn seen(r: &Rendering, px: &Vector2<f64>, z: f64) -> bool {
-    let (x, y) = (
-        ((px.x + 0.5) * r.scale).floor(),
-        ((px.y + 0.5) * r.scale).floor(),
-    );
-    if x < 0.0 || y < 0.0 || x >= r.width as f64 || y >= r.height as f64 {
-        return false;
-    }
-    let d = f64::from(r.depth[y as usize * r.width + x as usize]);
-    z <= d * (1.0 + SAME_SURFACE_RELATIVE) + SAME_SURFACE_M
 }
 
 /// The agreement of every pair of candidate poses: `[i][j]` for IR candidate i and RGB j.
@@ -223,113 +205,8 @@ pub fn choose(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use irispath_calib::{CameraModel, Distortion};
-    use nalgebra::{Translation3, UnitQuaternion};
-
-    /// A box face 1.5 m ahead in front of a wall 2 m ahead with a painted square: the
-    /// surface a ray from `origin` along `dir` meets first, and its look in the two images
-    /// (of opposite polarity, as thermal and visible often are).
-    fn hit(origin: &Point3<f64>, dir: &Vector3<f64>) -> (Point3<f64>, f32, f32) {
-        let at = |z: f64| origin + dir * ((z - origin.z) / dir.z);
-        let p = at(1.5);
-        if (-0.3..0.2).contains(&p.x) && (-0.2..0.25).contains(&p.y) {
-            return (p, 0.8, 0.2);
-        }
-        let p = at(2.0);
-        if (0.4..0.8).contains(&p.x) && (-0.5..0.1).contains(&p.y) {
-            (p, 0.6, 0.1)
-        } else {
-            (p, 0.3, 0.7)
-        }
-    }
-
-    fn camera(w: u32, h: u32, f: f64) -> CameraModel {
-        let k = [
-            f,
-            0.0,
-            f64::from(w) / 2.0,
-            0.0,
-            f,
-            f64::from(h) / 2.0,
-            0.0,
-            0.0,
-            1.0,
-        ];
-        CameraModel::from_k(w, h, &k, Distortion::None).expect("camera")
-    }
-
-    /// The image of the scene in `camera` at x_camera = pose x_world; `ir` picks the look.
-    fn image(camera: &CameraModel, pose: &Isometry3<f64>, ir: bool) -> Gray {
-        let (w, h) = (camera.width as usize, camera.height as usize);
-        let mut img = Gray::zeros(w, h);
-        let inv = pose.inverse();
-        let origin = inv * Point3::origin();
-        for y in 0..h {
-            for x in 0..w {
-                let d = Vector3::new(
-                    (x as f64 - camera.cx) / camera.fx,
-                    (y as f64 - camera.cy) / camera.fy,
-                    1.0,
-                );
-                let (_, a, b) = hit(&origin, &(inv * d));
-                img.data[y * w + x] = if ir { a } else { b };
-            }
-        }
-        img
-    }
-
-    /// The LiDAR's points: the surfaces seen from the origin on a 1 cm grid of the wall.
-    fn points() -> Vec<LidarPoint> {
-        let mut out = Vec::new();
-        for i in -150..150 {
-            for j in -120..120 {
-                let dir = Vector3::new(f64::from(i) * 0.005, f64::from(j) * 0.005, 1.0);
-                let (p, _, _) = hit(&Point3::origin(), &dir);
-                out.push(LidarPoint {
-                    p,
-                    reflectivity: 50.0,
-                });
-            }
-        }
-        out
-    }
-
-    struct Scene {
-        ir_cam: CameraModel,
-        rgb_cam: CameraModel,
-        ir_img: Gray,
-        rgb_img: Gray,
-        t_ir: Isometry3<f64>,
-        t_rgb: Isometry3<f64>,
-        points: Vec<LidarPoint>,
-    }
-
-    fn scene() -> Scene {
-        let (ir_cam, rgb_cam) = (camera(160, 128, 150.0), camera(320, 256, 300.0));
-        let t_ir = Isometry3::identity();
-        let t_rgb = Isometry3::from_parts(
-            Translation3::new(-0.1, 0.02, 0.0),
-            UnitQuaternion::from_euler_angles(0.02, -0.03, 0.01),
-        );
-        Scene {
-            ir_img: image(&ir_cam, &t_ir, true),
-            rgb_img: image(&rgb_cam, &t_rgb, false),
-            ir_cam,
-            rgb_cam,
-            t_ir,
-            t_rgb,
-            points: points(),
-        }
-    }
-
-    fn turned(t: &Isometry3<f64>, deg: (f64, f64, f64)) -> Isometry3<f64> {
-        let r = UnitQuaternion::from_euler_angles(
-            deg.0.to_radians(),
-            deg.1.to_radians(),
-            deg.2.to_radians(),
-        );
-        Isometry3::from_parts(Default::default(), r) * t
-    }
+    use crate::toy_scene::{scene, turned};
+    use nalgebra::Isometry3;
 
     #[test]
     fn the_true_poses_agree_better_than_a_turned_or_shifted_one() {

@@ -16,11 +16,18 @@
 //! edges and visibility are used, no descriptors: thermal and LiDAR reflectivity share no
 //! texture. RGB from IR is composed through the LiDAR; where both cameras are calibrated
 //! against one LiDAR, their candidate basins are chosen together, by how well the two images'
-//! edges coincide at the LiDAR points both see ([`joint`]) as well as by each one's support.
-//! The uncertainty comes from a tile bootstrap of the final linearisation.
+//! edges coincide at the LiDAR points both see ([`joint`]) as well as by each one's support;
+//! once both are estimated, the IR estimate's last two levels run again with the RGB image's
+//! edges carried into the LiDAR frame by the depth of its points at the RGB estimate
+//! ([`carry`]): the thermal camera aligned with the visible one through the LiDAR, which
+//! refines T_rgb_ir (the RGB camera places the edges both see on twice the IR's pixels per
+//! degree, finer than the LiDAR's cells). The uncertainty comes from a tile bootstrap of the
+//! final linearisation, plus what it cannot see: the last level's change, rival basins, the
+//! edges' systematic placement, and for the polished IR estimate the RGB one's uncertainty.
 #![deny(missing_docs)]
 
 pub mod align;
+pub mod carry;
 pub mod edges;
 mod error;
 pub mod estimate;
@@ -34,6 +41,8 @@ pub mod pair;
 pub mod projector;
 pub mod render;
 pub mod still;
+#[cfg(test)]
+mod toy_scene;
 
 pub use error::CalibrateError;
 pub use outcome::{change, CalibrationOutcome, Change, PairEstimate};
@@ -150,6 +159,23 @@ struct Staged<'a> {
     basins: Basins,
 }
 
+impl Staged<'_> {
+    /// What the pair's estimation needs, with no carried edges.
+    fn input<'b>(
+        &'b self,
+        images: &'b BTreeMap<CameraRole, (image::Gray, usize)>,
+    ) -> PairInput<'b> {
+        PairInput {
+            image: &images[&self.pair.camera].0,
+            camera: self.camera,
+            points: &self.points,
+            guess: self.guess,
+            reflectivity_edges: self.pair.camera == CameraRole::Rgb,
+            carried: &[],
+        }
+    }
+}
+
 /// The basin each staged pair goes on with: where an IR and an RGB pair share a LiDAR, the
 /// combination that best agrees across the two cameras as well as with the LiDAR
 /// ([`joint::choose`]); otherwise each pair's most supported one.
@@ -193,6 +219,57 @@ fn choose_basins(
     chosen[i] = ci;
     chosen[r] = cr;
     chosen
+}
+
+/// Where an IR and an RGB pair share a LiDAR and both finished: the IR estimate's last levels
+/// again with the RGB image's edges carried into the LiDAR frame as well ([`carry`]).
+fn polish_ir(
+    staged: &[Staged<'_>],
+    chosen: &[usize],
+    finished: &mut [Result<align::Alignment, CalibrateError>],
+    images: &BTreeMap<CameraRole, (image::Gray, usize)>,
+) {
+    let at = |c: CameraRole| staged.iter().position(|s| s.pair.camera == c);
+    let (Some(i), Some(r)) = (at(CameraRole::Ir), at(CameraRole::Rgb)) else {
+        return;
+    };
+    if staged[i].pair.lidar != staged[r].pair.lidar {
+        return;
+    }
+    let (Ok(ir), Ok(rgb)) = (&finished[i], &finished[r]) else {
+        return;
+    };
+    let carried = estimate::carried_edges(
+        &staged[r].input(images),
+        &staged[r].basins,
+        &rgb.pose,
+        staged[i].camera,
+    );
+    tracing::debug!(
+        edges = carried.len(),
+        "RGB edges carried into the LiDAR frame"
+    );
+    let input = PairInput {
+        carried: &carried,
+        ..staged[i].input(images)
+    };
+    let polished = estimate::polish(&input, &staged[i].basins, chosen[i], ir.pose);
+    match polished {
+        Ok(mut a) => {
+            let d = align::delta_between(&a.pose, &ir.pose);
+            tracing::debug!(
+                cm = d.fixed_rows::<3>(0).norm() * 100.0,
+                deg = d.fixed_rows::<3>(3).norm().to_degrees(),
+                "the IR estimate polished with the carried edges"
+            );
+            // The carried edges move with the RGB estimate: its uncertainty carried into the
+            // IR frame counts.
+            let ad = align::adjoint(&(a.pose * rgb.pose.inverse()));
+            a.covariance += ad * rgb.covariance * ad.transpose();
+            finished[i] = Ok(a);
+        }
+        Err(_) => tracing::debug!("the IR polish lost its edges; the estimate before it kept"),
+    }
 }
 
 /// The UTC date of a stamp, `YYYY-MM-DD`.
@@ -292,6 +369,7 @@ pub fn calibrate(
             points: &points,
             guess,
             reflectivity_edges: p.camera == CameraRole::Rgb,
+            carried: &[],
         };
         let b = basins(&input).map_err(|f| failure(p, f))?;
         for (i, (s, pose)) in b.candidates.iter().enumerate() {
@@ -315,20 +393,14 @@ pub fn calibrate(
     }
     let chosen = choose_basins(&staged, &images, &clouds);
     // The pairs' later levels side by side (each renders on one thread).
-    let finished: Vec<Result<align::Alignment, CalibrateError>> = staged
+    let mut finished: Vec<Result<align::Alignment, CalibrateError>> = staged
         .par_iter()
         .zip(&chosen)
         .map(|(s, &chosen)| {
-            let input = PairInput {
-                image: &images[&s.pair.camera].0,
-                camera: s.camera,
-                points: &s.points,
-                guess: s.guess,
-                reflectivity_edges: s.pair.camera == CameraRole::Rgb,
-            };
-            finish(&input, &s.basins, chosen).map_err(|f| failure(&s.pair, f))
+            finish(&s.input(&images), &s.basins, chosen).map_err(|f| failure(&s.pair, f))
         })
         .collect();
+    polish_ir(&staged, &chosen, &mut finished, &images);
     let mut estimates = Vec::new();
     for (staged, a) in staged.into_iter().zip(finished) {
         let a = a?;

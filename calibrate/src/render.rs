@@ -19,6 +19,10 @@ const SMOOTH_RELATIVE: f32 = 0.03;
 const HIDDEN_NEIGHBOURS: usize = 6;
 /// Relative depth by which neighbours must be nearer to hide a cell.
 const HIDDEN_RELATIVE: f32 = 0.08;
+/// Relative depth within which a point counts as the surface a rendering shows ...
+const SAME_SURFACE_RELATIVE: f64 = 0.03;
+/// ... plus this, metres.
+const SAME_SURFACE_M: f64 = 0.03;
 /// Reflectivity gradient (units per cell) below which no reflectivity edge is taken.
 const MIN_REFLECTIVITY_GRADIENT: f32 = 12.0;
 
@@ -29,6 +33,8 @@ pub enum EdgeKind {
     Contour,
     /// A reflectivity step on one surface.
     Reflectivity,
+    /// Another camera's image edge carried by the LiDAR's depth ([`crate::carry`]).
+    Carried,
 }
 
 /// A LiDAR point on an edge, with the edge's normal in the image.
@@ -214,6 +220,21 @@ fn fill_holes(depth: &mut [f32], refl: &mut [f32], w: usize, h: usize) {
 }
 
 impl Rendering {
+    /// Whether the surface shown at image pixel `px` is at camera depth `z` or behind it (the
+    /// point is not hidden by something nearer, which another camera standing elsewhere may
+    /// see past).
+    pub fn shows(&self, px: &Vector2<f64>, z: f64) -> bool {
+        let (x, y) = (
+            ((px.x + 0.5) * self.scale).floor(),
+            ((px.y + 0.5) * self.scale).floor(),
+        );
+        if x < 0.0 || y < 0.0 || x >= self.width as f64 || y >= self.height as f64 {
+            return false;
+        }
+        let d = f64::from(self.depth[y as usize * self.width + x as usize]);
+        z <= d * (1.0 + SAME_SURFACE_RELATIVE) + SAME_SURFACE_M
+    }
+
     fn raw_depth(
         &self,
         points: &[LidarPoint],

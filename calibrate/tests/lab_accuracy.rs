@@ -34,6 +34,17 @@ fn iso(rows: &[[f64; 4]; 4]) -> Isometry3<f64> {
     )
 }
 
+/// The error of est against truth per axis of the camera frame, as the sigmas are given:
+/// (translation m, rotation deg) of d with est = d truth.
+fn axis_errors(est: &Isometry3<f64>, truth: &Isometry3<f64>) -> ([f64; 3], [f64; 3]) {
+    let d = est * truth.inverse();
+    let (t, w) = (d.translation.vector, d.rotation.scaled_axis());
+    (
+        [t.x, t.y, t.z],
+        [w.x.to_degrees(), w.y.to_degrees(), w.z.to_degrees()],
+    )
+}
+
 /// (cm, deg) of est against truth.
 fn error(est: &Isometry3<f64>, truth: &Isometry3<f64>) -> (f64, f64) {
     let d = est * truth.inverse();
@@ -103,19 +114,33 @@ fn seeded_lab_scenes_calibrate_within_tolerance() {
             );
             assert!(p.residual_px < 1.5, "{}", p.residual_px);
             // The sigmas carry the rival basins' distance where the edges support one nearly
-            // as well; on these scenes none does, and the sigmas are centimetres.
+            // as well; on these scenes none does, and the sigmas are centimetres that cover the
+            // error on every axis.
             assert!(
                 p.sigma_t_m().iter().all(|s| *s > 0.0 && *s < 0.05),
                 "{:?}",
                 p.sigma_t_m()
             );
+            let (et, er) = axis_errors(&p.estimate, &iso(true_t));
+            for a in 0..3 {
+                assert!(
+                    et[a].abs() <= 3.0 * p.sigma_t_m()[a]
+                        && er[a].abs() <= 3.0 * p.sigma_r_deg()[a],
+                    "seed {seed} {} axis {a}: {et:?} m {er:?} deg against {:?} m {:?} deg",
+                    p.camera.name(),
+                    p.sigma_t_m(),
+                    p.sigma_r_deg()
+                );
+            }
         }
         let (t, r) = error(
             &out.rgb_from_ir.expect("rgb from ir"),
             &iso(&truth.rgb_from_ir),
         );
+        // The IR estimate is polished against the RGB image's edges carried by the LiDAR's
+        // depth: the two cameras agree more closely than each does with the LiDAR.
         assert!(
-            t < 2.0 && r < 0.4,
+            t < 1.0 && r < 0.25,
             "seed {seed} rgb-ir: {t:.2} cm {r:.3} deg"
         );
 
@@ -142,8 +167,10 @@ fn seeded_lab_scenes_calibrate_within_tolerance() {
 fn the_same_run_gives_the_same_bytes_whatever_the_threads() {
     let dir = scratch("determinism");
     let (run, _) = lab_run(&dir, 5);
+    // Both cameras: their candidates are chosen together, their later levels run side by
+    // side, and the IR estimate is polished with the RGB one's edges.
     let opts = CalibrateOptions {
-        pairs: vec![PairSpec::parse("ir:mid360").expect("pair")],
+        pairs: all_pairs(),
         ..CalibrateOptions::default()
     };
     let json = |threads: usize| {
