@@ -8,14 +8,9 @@
 use crate::edges::EdgeMap;
 use crate::input::LidarPoint;
 use crate::projector::Projector;
-use crate::render::{EdgeKind, ModelEdge, Rendering, EMPTY};
+use crate::render::{EdgeKind, ModelEdge, Rendering, EMPTY, JUMP_ABSOLUTE_M, JUMP_RELATIVE};
 use nalgebra::{Isometry3, Point2, Point3, Vector2};
 
-/// Relative depth spread of the cells about an edgel beyond which it lies on a silhouette
-/// (and takes the near side's depth: the boundary belongs to the near surface).
-const SAME_SURFACE_RELATIVE: f64 = 0.06;
-/// ... plus this, metres.
-const SAME_SURFACE_M: f64 = 0.05;
 /// Fewest LiDAR-backed cells about an edgel for a depth.
 const MIN_CELLS: usize = 3;
 
@@ -72,7 +67,9 @@ pub fn carry(
         }
         depths.sort_by(f64::total_cmp);
         let (near, far) = (depths[0], depths[depths.len() - 1]);
-        let silhouette = far > near * (1.0 + SAME_SURFACE_RELATIVE) + SAME_SURFACE_M;
+        // A depth jump among them (as the renderer's contours find one): the edgel lies on a
+        // silhouette, which belongs to the near surface.
+        let silhouette = far > near * (1.0 + f64::from(JUMP_RELATIVE)) + f64::from(JUMP_ABSOLUTE_M);
         let z = if silhouette {
             near
         } else {

@@ -10,9 +10,9 @@ use nalgebra::{Isometry3, Point3, Vector2};
 /// Marks an empty z-buffer cell.
 pub const EMPTY: u32 = u32::MAX;
 /// Relative depth step between neighbours that makes an occluding contour.
-const JUMP_RELATIVE: f32 = 0.06;
+pub(crate) const JUMP_RELATIVE: f32 = 0.06;
 /// Absolute depth step added to it, metres.
-const JUMP_ABSOLUTE_M: f32 = 0.05;
+pub(crate) const JUMP_ABSOLUTE_M: f32 = 0.05;
 /// Relative depth difference within which neighbours lie on one surface.
 const SMOOTH_RELATIVE: f32 = 0.03;
 /// A cell is hidden if this many of its 5x5 neighbours are nearer by [`HIDDEN_RELATIVE`].

@@ -23,6 +23,7 @@ pub(crate) fn hit(origin: &Point3<f64>, dir: &Vector3<f64>) -> (Point3<f64>, f32
     }
 }
 
+/// A pinhole camera of `w` x `h` pixels, focal length `f` pixels, centred.
 pub(crate) fn camera(w: u32, h: u32, f: f64) -> CameraModel {
     let k = [
         f,
