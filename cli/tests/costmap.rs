@@ -5,6 +5,7 @@
 mod common;
 
 use common::{data_folder, irispath, ok};
+use irispath_testdirs::SharedDir;
 use serde_json::Value;
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
@@ -12,7 +13,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 struct Fixture {
-    dir: tempfile::TempDir,
+    dir: SharedDir,
 }
 
 impl Fixture {
@@ -28,7 +29,7 @@ fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
         let f = Fixture {
-            dir: tempfile::tempdir().expect("tmp"),
+            dir: SharedDir::new().expect("tmp"),
         };
         data_folder(&f.data(), 4.0, false);
         train(&f.data(), &f.model(), &[]);

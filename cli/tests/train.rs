@@ -5,6 +5,7 @@
 mod common;
 
 use common::{data_folder, irispath, ok};
+use irispath_testdirs::SharedDir;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::ffi::OsStr;
@@ -12,13 +13,13 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 struct Data {
-    dir: tempfile::TempDir,
+    dir: SharedDir,
 }
 
 fn data() -> &'static Data {
     static D: OnceLock<Data> = OnceLock::new();
     D.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         data_folder(&dir.path().join("data"), 8.0, false);
         Data { dir }
     })

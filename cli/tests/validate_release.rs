@@ -3,6 +3,7 @@
 //! the layouts, and the parts of a split release (`--part-only`). The releases are made by the
 //! binary itself (`synth`, then `release build`) from two short synthetic runs.
 
+use irispath_testdirs::SharedDir;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -11,7 +12,7 @@ use std::sync::OnceLock;
 use serde_json::Value;
 
 struct Fixture {
-    _dir: tempfile::TempDir,
+    _dir: SharedDir,
     /// The whole release: its bag folder and its tar.
     bag: PathBuf,
     tar: PathBuf,
@@ -53,7 +54,7 @@ fn release_toml(dir: &Path, name: &str, split: &str) -> PathBuf {
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         for (name, night) in [("day", false), ("night", true)] {
             let run = dir.path().join("runs").join(name);
             fs::create_dir_all(&run).expect("mkdir");

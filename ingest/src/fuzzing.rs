@@ -68,27 +68,37 @@ fn registry() -> &'static Registry {
     REGISTRY.get_or_init(Registry::bundled)
 }
 
-/// A scratch file of this process, on tmpfs when there is one (one per process and name, so
-/// parallel fuzzing jobs do not share it).
-fn scratch(name: &str) -> PathBuf {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    let dir = DIR.get_or_init(|| {
+/// A scratch file of this process, on tmpfs when there is one (one folder per process, so
+/// parallel fuzzing jobs do not share it). The file and its folder are removed when the guard
+/// drops, so no run leaves a folder behind (a `static` one would never be removed).
+struct Scratch {
+    path: PathBuf,
+}
+
+impl Scratch {
+    fn write(name: &str, data: &[u8]) -> Option<Scratch> {
         let base = if std::path::Path::new("/dev/shm").is_dir() {
             PathBuf::from("/dev/shm")
         } else {
             std::env::temp_dir()
         };
         let dir = base.join(format!("irispath-fuzz-{}", std::process::id()));
-        let _ = std::fs::create_dir_all(&dir);
-        dir
-    });
-    dir.join(name)
+        std::fs::create_dir_all(&dir).ok()?;
+        let scratch = Scratch {
+            path: dir.join(name),
+        };
+        std::fs::write(&scratch.path, data).ok()?;
+        Some(scratch)
+    }
 }
 
-fn write_scratch(name: &str, data: &[u8]) -> Option<PathBuf> {
-    let path = scratch(name);
-    std::fs::write(&path, data).ok()?;
-    Some(path)
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+        if let Some(dir) = self.path.parent() {
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
 }
 
 /// Reads a whole opened file: the inspect pass with verification (every unit, every message
@@ -124,11 +134,12 @@ fn open_both(open: impl Fn(bool) -> Option<(Box<dyn Container>, Vec<Loss>)>) {
 /// A ROS1 bag: the reader (version line, bag header, index or scanning, every record header
 /// and chunk) and everything it reads.
 pub fn bag1(data: &[u8]) {
-    let Some(path) = write_scratch("input.bag", data) else {
+    let Some(scratch) = Scratch::write("input.bag", data) else {
         return;
     };
+    let path = &scratch.path;
     open_both(|salvage| {
-        let r = Bag1Reader::open(&path, salvage).ok()?;
+        let r = Bag1Reader::open(path, salvage).ok()?;
         let losses = r.losses().to_vec();
         Some((Box::new(r) as Box<dyn Container>, losses))
     });
@@ -136,11 +147,12 @@ pub fn bag1(data: &[u8]) {
 
 /// An MCAP file, as a plain MCAP and as a ROS2 bag's storage file.
 pub fn mcap(data: &[u8]) {
-    let Some(path) = write_scratch("input.mcap", data) else {
+    let Some(scratch) = Scratch::write("input.mcap", data) else {
         return;
     };
+    let path = &scratch.path;
     open_both(|salvage| {
-        let (r, losses) = McapReader::open(&path, salvage, salvage).ok()?;
+        let (r, losses) = McapReader::open(path, salvage, salvage).ok()?;
         Some((Box::new(r) as Box<dyn Container>, losses))
     });
 }
@@ -165,10 +177,11 @@ pub fn db3(data: &[u8]) {
     } else {
         "input.db3"
     };
-    let Some(path) = write_scratch(name, file) else {
+    let Some(scratch) = Scratch::write(name, file) else {
         return;
     };
-    if let Ok(r) = Db3Reader::open(&path, mode & 1 != 0) {
+    let path = &scratch.path;
+    if let Ok(r) = Db3Reader::open(path, mode & 1 != 0) {
         read_all(Box::new(r), Vec::new(), false);
     }
 }

@@ -28,6 +28,12 @@ fn every_fuzz_corpus_replays_without_panic() {
             }
         }
     }
+    // The files were written to a scratch folder of this process: none is left behind.
+    let scratch = format!("irispath-fuzz-{}", std::process::id());
+    for base in [PathBuf::from("/dev/shm"), std::env::temp_dir()] {
+        let left = base.join(&scratch);
+        assert!(!left.exists(), "{} was left behind", left.display());
+    }
 }
 
 // ---- seeds -------------------------------------------------------------------------------

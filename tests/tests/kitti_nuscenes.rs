@@ -10,6 +10,7 @@ use irispath_ingest::views::{ImageView, MessageView, PointCloud2View};
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
 use irispath_synth::Scenario;
+use irispath_testdirs::SharedDir;
 use md5::{Digest, Md5};
 use serde_json::Value;
 use std::collections::{BTreeMap, HashMap};
@@ -17,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 struct Converted {
-    _dir: tempfile::TempDir,
+    _dir: SharedDir,
     manifest: PathBuf,
     out: PathBuf,
     summary: ConvertSummary,
@@ -29,7 +30,7 @@ const TARGETS: [Target; 3] = [Target::KittiRaw, Target::KittiOdometry, Target::N
 fn converted() -> &'static Converted {
     static C: OnceLock<Converted> = OnceLock::new();
     C.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         let (scenario, w) = synth_run(dir.path(), 3.0, (128, 96), OutputFormat::Ros1);
         let out = dir.path().join("out");
         let run = Run::open(&w.manifest, &OpenOptions::default()).expect("open");

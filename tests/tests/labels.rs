@@ -10,12 +10,13 @@ use irispath_ingest::role::SensorRole;
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
 use irispath_synth::{Scenario, SensorId};
+use irispath_testdirs::SharedDir;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
 struct Labelled {
-    _dir: tempfile::TempDir,
+    _dir: SharedDir,
     recording: std::path::PathBuf,
     table: std::path::PathBuf,
     rows: Vec<LabelRow>,
@@ -25,7 +26,7 @@ struct Labelled {
 fn labelled() -> &'static Labelled {
     static L: OnceLock<Labelled> = OnceLock::new();
     L.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         // 20 s: the synthetic route crosses every terrain class in that time.
         let (scenario, w) = synth_run(dir.path(), 20.0, (96, 72), OutputFormat::Ros1Lz4);
         let run = Run::open(&w.manifest, &OpenOptions::default()).expect("open");

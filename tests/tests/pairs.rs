@@ -12,12 +12,13 @@ use irispath_e2e::{peer, synth_run};
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
 use irispath_synth::{Scenario, SensorId};
+use irispath_testdirs::SharedDir;
 use serde_json::Value;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
 struct Fixture {
-    dir: tempfile::TempDir,
+    dir: SharedDir,
     manifest: PathBuf,
     scenario: Scenario,
 }
@@ -25,7 +26,7 @@ struct Fixture {
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         let (scenario, w) = synth_run(dir.path(), 2.0, (384, 288), OutputFormat::Ros1);
         Fixture {
             manifest: w.manifest,

@@ -11,6 +11,7 @@ use irispath_ingest::writer::OutputFormat;
 use irispath_release::{
     build, build_shard, merge, BuildOptions, BuildSummary, Quiet, ReleaseError,
 };
+use irispath_testdirs::SharedDir;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::ffi::OsStr;
@@ -24,7 +25,7 @@ const SECONDS: f64 = 3.0;
 const BAG: &str = "irispath-test-1.0.0";
 
 struct Runs {
-    dir: tempfile::TempDir,
+    dir: SharedDir,
     /// run.toml of the day run (the night run is found by the release's glob).
     day: PathBuf,
 }
@@ -32,7 +33,7 @@ struct Runs {
 fn runs() -> &'static Runs {
     static R: OnceLock<Runs> = OnceLock::new();
     R.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         let mut manifests = Vec::new();
         for (name, night) in [("day", false), ("night", true)] {
             let d = dir.path().join("runs").join(name);

@@ -8,6 +8,7 @@ use irispath_converters::Run;
 use irispath_e2e::{peer, synth_run};
 use irispath_ingest::writer::OutputFormat;
 use irispath_ingest::OpenOptions;
+use irispath_testdirs::SharedDir;
 use irispath_validate::release::{
     check, to_junit, validate_release, ReleaseOptions, ReleaseProblem, ReleaseReport,
 };
@@ -20,7 +21,7 @@ const NAME: &str = "irispath-test-1.0.0";
 const PEER: &str = "validate_release_peer.py";
 
 struct Fixture {
-    _dir: tempfile::TempDir,
+    _dir: SharedDir,
     /// run.toml of the synthetic run.
     manifest: PathBuf,
     bag: PathBuf,
@@ -31,7 +32,7 @@ struct Fixture {
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         let (_, w) = synth_run(dir.path(), 2.0, (64, 48), OutputFormat::Ros1);
         let out = dir.path().join("out");
         let run = Run::open(&w.manifest, &OpenOptions::default()).expect("open");

@@ -5,6 +5,7 @@
 use irispath_ingest::writer::OutputFormat;
 use irispath_synth::recording::{write_recording, RecordingOptions, WrittenRun};
 use irispath_synth::{Scenario, SynthConfig};
+use irispath_testdirs::SharedDir;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -12,7 +13,7 @@ use std::sync::OnceLock;
 pub const SECONDS: f64 = 3.0;
 
 pub struct Fixture {
-    pub dir: tempfile::TempDir,
+    pub dir: SharedDir,
     pub scenario: Scenario,
     pub written: WrittenRun,
 }
@@ -25,7 +26,7 @@ pub fn config() -> SynthConfig {
 pub fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("tmp");
+        let dir = SharedDir::new().expect("tmp");
         let scenario = Scenario::new(&config()).expect("scenario");
         let written = write_recording(
             &scenario,
