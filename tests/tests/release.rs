@@ -531,7 +531,8 @@ fn split_by_run_gives_one_zstd_bag_per_run_in_a_group() {
         BOTH_RUNS,
         &format!("{COSTMAPS}\n[archive]\nsplit = \"run\"\ncompression = \"zstd\"\n"),
     );
-    let dist = runs().dir.path().join("dist-run");
+    let out = tempfile::tempdir().expect("tmp");
+    let dist = out.path().join("dist-run");
     let s = build_with(&manifest, &dist, 2).expect("build");
     let names: Vec<&str> = s.parts.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(
@@ -591,7 +592,7 @@ fn split_by_run_gives_one_zstd_bag_per_run_in_a_group() {
     }
     assert_sha256sums(&dist);
     // zstd frames are written by one thread: the archives do not depend on the thread count.
-    let again = runs().dir.path().join("dist-run-1");
+    let again = out.path().join("dist-run-1");
     let s1 = build_with(&manifest, &again, 1).expect("build");
     for (a, b) in s.parts.iter().zip(&s1.parts) {
         assert!(
@@ -609,7 +610,8 @@ fn split_by_layout_gives_one_bag_per_layout() {
         BOTH_RUNS,
         "[layouts]\ninclude = [\"labels\", \"kitti-odometry\"]\n[archive]\nsplit = \"layout\"\n",
     );
-    let dist = runs().dir.path().join("dist-layout");
+    let out = tempfile::tempdir().expect("tmp");
+    let dist = out.path().join("dist-layout");
     let s = build_with(&manifest, &dist, 2).expect("build");
     let names: Vec<&str> = s.parts.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(
@@ -764,8 +766,9 @@ fn shards_merged_are_byte_identical_to_the_one_machine_build() {
     // A shard holds only its runs: it takes the model the one-machine build trained on all of
     // them (and carries in its bag), and without one it is refused.
     let model = one.dist.join(BAG).join("data/costmaps/model");
+    let out = tempfile::tempdir().expect("tmp");
     let refused = build_shard(
-        &BuildOptions::new(&manifest, runs().dir.path().join("sharded-refused")),
+        &BuildOptions::new(&manifest, out.path().join("sharded-refused")),
         0,
         2,
         &Quiet,
@@ -778,7 +781,9 @@ fn shards_merged_are_byte_identical_to_the_one_machine_build() {
         other => panic!("a shard without a model must be refused: {other:?}"),
     }
     for n in [1usize, 3] {
-        let root = runs().dir.path().join(format!("sharded-{n}"));
+        // Each build's outputs are removed before the next (the tests share a disk).
+        let out = tempfile::tempdir().expect("tmp");
+        let root = out.path().join(format!("sharded-{n}"));
         let parts = build_parts(&manifest, &root.join("dist.parts"), n, Some(&model));
         // Three shards of two runs of equal size: the first two get one run each, the last none
         // (an empty part is valid).
@@ -815,7 +820,8 @@ fn a_split_zstd_release_merges_to_the_same_bytes() {
         BOTH_RUNS,
         "[archive]\nsplit = \"run\"\ncompression = \"zstd\"\n",
     );
-    let root = runs().dir.path().join("sharded-split");
+    let out = tempfile::tempdir().expect("tmp");
+    let root = out.path().join("sharded-split");
     let one = root.join("one");
     build_with(&manifest, &one, 2).expect("one-machine build");
     let parts = build_parts(&manifest, &root.join("dist.parts"), 2, None);
@@ -843,7 +849,8 @@ fn merge_refused(parts: &[PathBuf], dist: &Path) -> Vec<String> {
 fn merges_of_parts_that_are_not_one_whole_build_are_refused() {
     let manifest = runs().dir.path().join("release.toml");
     let model = built(1).dist.join(BAG).join("data/costmaps/model");
-    let root = runs().dir.path().join("refused-merges");
+    let out = tempfile::tempdir().expect("tmp");
+    let root = out.path().join("refused-merges");
     let parts = build_parts(&manifest, &root.join("dist.parts"), 2, Some(&model));
     let dist = root.join("dist");
     let one = |text: &[String], what: &str| {
