@@ -9,7 +9,9 @@
 //!
 //! A process killed by a signal runs no handler. Its folder carries its process id in the name
 //! (`irispath-test-<pid>-…`), and the next [`SharedDir::new`] removes every such folder whose
-//! process is gone.
+//! process is gone. The ids are read in this process's `/proc`, so a temporary folder shared
+//! with processes of another PID namespace (another container) must not be used for these;
+//! `.ci/run` sets `TMPDIR` inside its clone.
 
 use std::io;
 use std::path::{Path, PathBuf};

@@ -25,7 +25,8 @@ fn child() {
     match mode.as_str() {
         "pass" => {}
         "fail" => panic!("the child fails on purpose"),
-        _ => std::thread::sleep(std::time::Duration::from_secs(600)),
+        // Long enough to be killed; short enough not to linger if the parent fails first.
+        _ => std::thread::sleep(std::time::Duration::from_secs(60)),
     }
 }
 
